@@ -1,0 +1,1 @@
+"""ThrottleLab core: pure math. No I/O, no threads, no clocks, no settings."""

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Runs every test from a clean clone: installs what is needed, then lint, types, tests.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/env.sh
+echo "== ruff"
+ruff check core hardware app tests bench
+ruff format --check core hardware app tests bench
+echo "== mypy"
+mypy core hardware app
+echo "== pytest"
+pytest -q "$@"
