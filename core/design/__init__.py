@@ -1,0 +1,55 @@
+"""Controller design tools: LQG with integral action and a disturbance observer, RST.
+
+See :mod:`core.design.lqg` for the sign conventions.
+"""
+
+from core.design.loop import (
+    ControllerSS,
+    FrequencyResponse,
+    LoopMargins,
+    LoopSimulation,
+    frequency_response,
+    loop_margins,
+    simulate_loop,
+)
+from core.design.lqg import (
+    ControllerWeights,
+    LqgDesign,
+    LqgWeights,
+    ObserverWeights,
+    design_lqg,
+    disturbance_extended,
+    integrator_extended,
+    kalman_predictor_gain,
+    lqg_controller,
+    lqr_gain,
+)
+from core.design.model import DesignError, DiscreteModel, make_model
+from core.design.presets import PRESETS, THESIS_MODELS, THESIS_WEIGHTS, preset
+
+__all__ = [
+    "PRESETS",
+    "THESIS_MODELS",
+    "THESIS_WEIGHTS",
+    "ControllerSS",
+    "ControllerWeights",
+    "DesignError",
+    "DiscreteModel",
+    "FrequencyResponse",
+    "LoopMargins",
+    "LoopSimulation",
+    "LqgDesign",
+    "LqgWeights",
+    "ObserverWeights",
+    "design_lqg",
+    "disturbance_extended",
+    "frequency_response",
+    "integrator_extended",
+    "kalman_predictor_gain",
+    "loop_margins",
+    "lqg_controller",
+    "lqr_gain",
+    "make_model",
+    "preset",
+    "simulate_loop",
+]
