@@ -70,7 +70,7 @@ def test_rst_with_notch_in_s():
 
 
 def test_rst_not_enough_poles_is_named():
-    with pytest.raises(DesignError, match="causal|poles"):
+    with pytest.raises(DesignError, match=r"causal|poles"):
         design_rst(MODELS["above"], [1.0], AM, integrator=True)
 
 
