@@ -40,7 +40,7 @@ def test_table(capsys):
 
 
 def _ident_file(tmp_path, models):
-    data = {"h": 0.001}
+    data: dict[str, object] = {"h": 0.001}
     for region, m in models.items():
         data[region] = {
             "model": {

@@ -93,4 +93,4 @@ def test_lqg_as_rst_gives_same_closed_loop(region):
 
 def test_rst_rejects_non_causal():
     with pytest.raises(DesignError, match="causal"):
-        RstController(R=[1.0, 0.5], S=[1.0, 2.0, 3.0], T=[1.0], h_s=H)
+        RstController(R=np.array([1.0, 0.5]), S=np.array([1.0, 2.0, 3.0]), T=np.array([1.0]), h_s=H)
