@@ -26,6 +26,16 @@ from core.design.lqg import (
 )
 from core.design.model import DesignError, DiscreteModel, make_model
 from core.design.presets import PRESETS, THESIS_MODELS, THESIS_WEIGHTS, preset
+from core.design.rst import (
+    RstController,
+    design_rst,
+    lqg_to_rst,
+    model_polynomials,
+    notch_polynomial,
+    poles_from_continuous,
+    simulate_rst_loop,
+    solve_diophantine,
+)
 
 __all__ = [
     "PRESETS",
@@ -41,15 +51,23 @@ __all__ = [
     "LqgDesign",
     "LqgWeights",
     "ObserverWeights",
+    "RstController",
     "design_lqg",
+    "design_rst",
     "disturbance_extended",
     "frequency_response",
     "integrator_extended",
     "kalman_predictor_gain",
     "loop_margins",
     "lqg_controller",
+    "lqg_to_rst",
     "lqr_gain",
     "make_model",
+    "model_polynomials",
+    "notch_polynomial",
+    "poles_from_continuous",
     "preset",
     "simulate_loop",
+    "simulate_rst_loop",
+    "solve_diophantine",
 ]
