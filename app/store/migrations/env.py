@@ -1,0 +1,39 @@
+"""Alembic environment: run programmatically by :func:`app.store.open_store`.
+
+The caller passes an open connection in ``config.attributes["connection"]``; without one
+(e.g. the ``alembic`` command with ``-x url=...``) an engine is made from the URL.
+"""
+
+from __future__ import annotations
+
+from alembic import context
+from sqlalchemy import create_engine
+
+from app.store.models import Base
+
+config = context.config
+target_metadata = Base.metadata
+
+
+def _run(connection: object) -> None:
+    context.configure(
+        connection=connection,  # type: ignore[arg-type]
+        target_metadata=target_metadata,
+        render_as_batch=connection.dialect.name == "sqlite",  # type: ignore[attr-defined]
+    )
+    with context.begin_transaction():
+        context.run_migrations()
+
+
+connection = config.attributes.get("connection")
+if connection is not None:
+    _run(connection)
+else:
+    url = context.get_x_argument(as_dictionary=True).get("url") or config.get_main_option(
+        "sqlalchemy.url"
+    )
+    if not url:
+        raise RuntimeError("no database: pass -x url=... or a connection")
+    engine = create_engine(url)
+    with engine.begin() as conn:
+        _run(conn)
