@@ -411,30 +411,45 @@ def reject(
     return ps
 
 
+def _leaves(value: Any, path: str) -> list[tuple[str, Any]]:
+    if isinstance(value, dict) and value:
+        return [leaf for key in sorted(value) for leaf in _leaves(value[key], f"{path}.{key}")]
+    if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+        return [leaf for i, v in enumerate(value) for leaf in _leaves(v, f"{path}[{i}]")]
+    return [(path, value)]
+
+
 def diff_content(old: Any, new: Any, path: str = "") -> list[Change]:
-    """Changed leaves from ``old`` to ``new``; objects and lists of objects recurse."""
+    """Changed leaves from ``old`` to ``new``, sorted by path.
+
+    Objects and lists of objects recurse (an added or removed subtree is listed leaf by
+    leaf); numbers, strings, vectors and matrices are leaves compared whole.
+    """
+
+    def sub(key: str) -> str:
+        return f"{path}.{key}" if path else key
+
     if isinstance(old, dict) and isinstance(new, dict):
         changes: list[Change] = []
         for key in sorted(set(old) | set(new)):
-            sub = f"{path}.{key}" if path else key
             if key not in old:
-                changes.append(Change(sub, "added", None, new[key]))
+                changes += [Change(p, "added", None, v) for p, v in _leaves(new[key], sub(key))]
             elif key not in new:
-                changes.append(Change(sub, "removed", old[key], None))
+                changes += [Change(p, "removed", v, None) for p, v in _leaves(old[key], sub(key))]
             else:
-                changes.extend(diff_content(old[key], new[key], sub))
+                changes.extend(diff_content(old[key], new[key], sub(key)))
         return changes
-    tables = isinstance(old, list) and isinstance(new, list)
-    if tables and all(isinstance(v, dict) for v in [*old, *new]) and old and new:
+    both_lists = isinstance(old, list) and isinstance(new, list)
+    if both_lists and old and new and all(isinstance(v, dict) for v in [*old, *new]):
         changes = []
         for i in range(max(len(old), len(new))):
-            sub = f"{path}[{i}]"
+            item = f"{path}[{i}]"
             if i >= len(old):
-                changes.append(Change(sub, "added", None, new[i]))
+                changes += [Change(p, "added", None, v) for p, v in _leaves(new[i], item)]
             elif i >= len(new):
-                changes.append(Change(sub, "removed", old[i], None))
+                changes += [Change(p, "removed", v, None) for p, v in _leaves(old[i], item)]
             else:
-                changes.extend(diff_content(old[i], new[i], sub))
+                changes.extend(diff_content(old[i], new[i], item))
         return changes
     if old == new and type(old) is type(new):
         return []

@@ -19,8 +19,25 @@ from sqlalchemy.engine import make_url
 from app.store import SYSTEM, Actor, Store, open_store, sqlite_url, units, users
 
 PG_URL = os.environ.get("THROTTLELAB_TEST_POSTGRES_URL")
-BACKENDS = ["sqlite", pytest.param("postgresql", marks=pytest.mark.skipif(
-    not PG_URL, reason="THROTTLELAB_TEST_POSTGRES_URL not set"))]
+BACKENDS = [
+    "sqlite",
+    pytest.param(
+        "postgresql",
+        marks=pytest.mark.skipif(not PG_URL, reason="THROTTLELAB_TEST_POSTGRES_URL not set"),
+    ),
+]
+
+
+@pytest.fixture(autouse=True)
+def cheap_password_hashing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Argon2 at minimal cost: the tests are about the store, not about key stretching."""
+    from pwdlib import PasswordHash
+    from pwdlib.hashers.argon2 import Argon2Hasher
+
+    from app import security
+
+    cheap = PasswordHash((Argon2Hasher(time_cost=1, memory_cost=1024, parallelism=1),))
+    monkeypatch.setattr(security, "_hasher", cheap)
 
 
 @pytest.fixture(scope="session")
@@ -76,8 +93,12 @@ def people(store: Store) -> People:
     with store.transaction() as s:
         made = {
             name: Actor.of(users.create_user(s, SYSTEM, name, role, f"{name}-password"))
-            for name, role in (("ada", "admin"), ("eve", "engineer"), ("emil", "engineer"),
-                               ("olga", "operator"))
+            for name, role in (
+                ("ada", "admin"),
+                ("eve", "engineer"),
+                ("emil", "engineer"),
+                ("olga", "operator"),
+            )
         }
     return People(made["ada"], made["eve"], made["emil"], made["olga"])
 
