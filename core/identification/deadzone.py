@@ -270,8 +270,9 @@ def analyse_friction(
     Notes
     -----
     The first monotone part of the wave is not used for break-away (its start is not a
-    reversal). The threshold's own voltage (threshold · slope) is subtracted from each
-    reversal change.
+    reversal); the first and last parts (partial half-periods) are skipped if the plate
+    does not move in them. A plate that creeps rather than jumps after break-away adds at
+    most ``move_threshold_deg · slope`` to each reversal change.
     """
     u, theta = _pair(voltage_v, angle_deg, ("voltage_v", "angle_deg"))
     if not move_threshold_deg > 0:
@@ -296,6 +297,8 @@ def analyse_friction(
         seg_t = theta[a : b + 1]
         seg_u = u[a : b + 1]
         moved = np.flatnonzero(sign * (seg_t - seg_t[0]) > move_threshold_deg)
+        if moved.size == 0 and s in (0, len(bounds) - 2):
+            continue  # the partial first and last parts may be too short to move
         if moved.size == 0:
             raise ExperimentDataError(
                 f"the plate did not move in part {s} of the triangle wave "
@@ -314,8 +317,7 @@ def analyse_friction(
     design = np.column_stack([rows[:, 0], up.astype(float), (~up).astype(float)])
     (g, c_up, c_dn), *_ = np.linalg.lstsq(design, rows[:, 1], rcond=None)
     stop = 0.5 * float(c_up - c_dn)
-    threshold_v = abs(float(g)) * move_threshold_deg
-    reversal = tuple(max(c - threshold_v, 0.0) for _, c in changes)
+    reversal = tuple(c for _, c in changes)
     breakaway = float(np.mean(reversal)) - stop
     return FrictionResult(
         breakaway_v=breakaway,

@@ -67,11 +67,14 @@ class DiscreteStateSpace:
         (n_freq, p, m)."""
         w = np.atleast_1d(np.asarray(omega_rad_s, dtype=np.float64))
         z = np.exp(1j * w * self.h_s)
-        n = self.order
-        eye = np.eye(n)
+        eye = np.eye(self.order)
         out = np.empty((w.size, self.C.shape[0], self.B.shape[1]), dtype=np.complex128)
-        for i, zi in enumerate(z):
-            out[i] = self.C @ np.linalg.solve(zi * eye - self.A, self.B) + self.D
+        for i0 in range(0, w.size, 512):  # batched solves, bounded memory
+            zi = z[i0 : i0 + 512, None, None]
+            x = np.linalg.solve(
+                zi * eye - self.A, np.broadcast_to(self.B, (zi.shape[0], *self.B.shape))
+            )
+            out[i0 : i0 + 512] = self.C @ x + self.D
         if out.shape[1:] == (1, 1):
             return out[:, 0, 0]
         return out
