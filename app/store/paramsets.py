@@ -351,6 +351,11 @@ def approve(
         .with_for_update()
         .execution_options(populate_existing=True)
     ).first()
+    if previous is not None and previous.version > ps.version:
+        raise Conflict(
+            f"parameter set {ps.id} is version {ps.version}, older than the approved version "
+            f"{previous.version}; propose it again as a new version"
+        )
     if previous is not None:
         previous.status = "superseded"
         previous.superseded_at = now
