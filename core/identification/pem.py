@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import cho_factor, cho_solve
 from scipy.optimize import least_squares
 from scipy.signal import freqz, lfilter
 
@@ -242,6 +243,25 @@ def _jacobian(
     return out
 
 
+def _solve_ls(phi: FloatArray, y: FloatArray) -> FloatArray:
+    """Least-squares solution of ``phi θ ≈ y``.
+
+    Column-scaled normal equations (one small Cholesky solve: much faster than an SVD
+    for tall regressors), falling back to an SVD solve when they are ill-conditioned.
+    """
+    scale = np.sqrt(np.einsum("ij,ij->j", phi, phi))
+    scale[scale == 0] = 1.0
+    ps = phi / scale
+    gram = ps.T @ ps
+    if np.linalg.cond(gram) < 1e10:
+        try:
+            return np.asarray(cho_solve(cho_factor(gram), ps.T @ y) / scale)
+        except np.linalg.LinAlgError:
+            pass
+    theta, *_ = np.linalg.lstsq(phi, y, rcond=None)
+    return np.asarray(theta)
+
+
 # --- linear start values ---------------------------------------------------------------------
 def _lagged(columns: list[tuple[FloatArray, range, float]], n: int) -> FloatArray:
     m = sum(len(r) for _, r, _ in columns)
@@ -256,8 +276,7 @@ def _lagged(columns: list[tuple[FloatArray, range, float]], n: int) -> FloatArra
 def _arx_theta(y: FloatArray, u: FloatArray, na: int, nb: int, nk: int) -> FloatArray:
     start = max(na, nk + nb - 1)
     phi = _lagged([(y, range(1, na + 1), -1.0), (u, range(nk, nk + nb), 1.0)], y.size)
-    theta, *_ = np.linalg.lstsq(phi[start:], y[start:], rcond=None)
-    return np.asarray(theta)
+    return _solve_ls(phi[start:], y[start:])
 
 
 def _long_ar_residual(y: FloatArray, u: FloatArray | None, n_long: int, nk: int) -> FloatArray:
@@ -267,7 +286,7 @@ def _long_ar_residual(y: FloatArray, u: FloatArray | None, n_long: int, nk: int)
         cols.append((u, range(nk, nk + n_long), 1.0))
     phi = _lagged(cols, y.size)
     start = n_long + nk
-    theta, *_ = np.linalg.lstsq(phi[start:], y[start:], rcond=None)
+    theta = _solve_ls(phi[start:], y[start:])
     e = y - phi @ theta
     e[:start] = 0.0
     return np.asarray(e)
@@ -284,8 +303,7 @@ def _hannan_rissanen(
     cols.append((e, range(1, nc + 1), 1.0))
     phi = _lagged(cols, y.size)
     start = n_long + nk + max(na, nk + nb - 1, nc)
-    theta, *_ = np.linalg.lstsq(phi[start:], y[start:], rcond=None)
-    return np.asarray(theta)
+    return _solve_ls(phi[start:], y[start:])
 
 
 def _iv_oe(
