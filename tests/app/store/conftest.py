@@ -88,6 +88,12 @@ class People:
     operator: Actor
 
 
+def uid(actor: Actor) -> int:
+    """The user id of a stored user's actor."""
+    assert actor.user_id is not None
+    return actor.user_id
+
+
 @pytest.fixture
 def people(store: Store) -> People:
     with store.transaction() as s:

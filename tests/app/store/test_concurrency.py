@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
+from functools import partial
 
 from app.store import (
     Actor,
@@ -52,8 +53,8 @@ def test_two_approvals_of_one_set_exactly_one_wins(
         outcomes = _race(
             store,
             [
-                lambda i=set_id, e=etag: _approve(store, people.engineer2, i, e),
-                lambda i=set_id, e=etag: _approve(store, people.admin, i, e),
+                partial(_approve, store, people.engineer2, set_id, etag),
+                partial(_approve, store, people.admin, set_id, etag),
             ],
         )
         wins = [o for o in outcomes if o == "approved"]
