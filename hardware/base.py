@@ -110,7 +110,7 @@ class ThrottleDriver(abc.ABC):
     def step(self) -> None:  # noqa: B027 - optional for real-time drivers
         """Advance exactly one sample (lockstep drivers); real-time drivers do nothing."""
 
-    def close(self) -> None:  # noqa: B027 - optional
+    def close(self) -> None:
         """Release the connection; the unit is left disabled."""
         self.disable()
 

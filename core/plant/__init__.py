@@ -2,8 +2,8 @@
 
 from core.plant.params import (
     NOMINAL_SPREAD,
-    SpringMap,
     Spread,
+    SpringMap,
     UnitAddressError,
     UnitParams,
     draw_unit,
@@ -14,8 +14,8 @@ from core.plant.params import (
 
 __all__ = [
     "NOMINAL_SPREAD",
-    "SpringMap",
     "Spread",
+    "SpringMap",
     "UnitAddressError",
     "UnitParams",
     "draw_unit",

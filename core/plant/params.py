@@ -76,7 +76,9 @@ class SpringMap:
         # Piecewise-constant stiffness per cell (value at the cell's start) keeps the
         # near-dead-zone slope exactly the profile's first value.
         torque = np.concatenate(([0.0], np.cumsum(stiffness[:-1] * np.diff(grid) * DEG)))
-        return SpringMap(tuple(float(x) for x in grid), tuple(float(preload_nm + t) for t in torque))
+        return SpringMap(
+            tuple(float(x) for x in grid), tuple(float(preload_nm + t) for t in torque)
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,9 +116,9 @@ class UnitParams:
     reference_temperature_c: float = 20.0
     resistance_tempco_per_k: float = 0.0039
     # sensors (primary rises with angle, redundant falls)
-    sensor1_offset_v: float = -8.3984
+    sensor1_offset_v: float = -8.8984
     sensor1_slope_v_per_deg: float = 1.0 / 4.92
-    sensor2_offset_v: float = 8.6
+    sensor2_offset_v: float = 8.8984
     sensor2_slope_v_per_deg: float = -1.0 / 4.92
     adc_min_v: float = -10.0
     adc_max_v: float = 10.0
@@ -206,7 +208,10 @@ _D_BELOW = 143.3357 * _J
 
 # small-signal static gain profiles (deg/V) against the offset from limp-home (deg):
 # flat near the dead-zone at the Appendix A gains, rising further out (thesis Table 2).
-_GAIN_ABOVE = ((0.0, 5.5, 12.5, 27.5, 42.5, 62.5, 72.5), (92.18, 92.18, 141.2, 155.0, 163.4, 151.1, 150.0))
+_GAIN_ABOVE = (
+    (0.0, 5.5, 12.5, 27.5, 42.5, 62.5, 72.5),
+    (92.18, 92.18, 141.2, 155.0, 163.4, 151.1, 150.0),
+)
 _GAIN_BELOW = ((0.0, 3.0, 3.5, 9.5, 12.5, 18.0), (14.149, 14.149, 16.1, 22.2, 20.1, 20.0))
 
 
@@ -292,9 +297,7 @@ def draw_unit(seed: int, index: int, spread: Spread = NOMINAL_SPREAD) -> UnitPar
     def respring(m: SpringMap, edge: float, gain: float) -> SpringMap:
         # preload scales with the edge; the stiffness part scales with 1/gain
         pre = m.torque_nm[0]
-        return SpringMap(
-            m.offsets_deg, tuple(pre * edge + (t - pre) / gain for t in m.torque_nm)
-        )
+        return SpringMap(m.offsets_deg, tuple(pre * edge + (t - pre) / gain for t in m.torque_nm))
 
     return replace(
         nom,
