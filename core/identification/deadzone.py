@@ -161,6 +161,11 @@ def analyse_dead_zone(
     ExperimentDataError
         If the sweep does not cross both edges in both directions or a fit window holds
         too few samples.
+
+    Notes
+    -----
+    Only samples where the command is ramping are used (rising before the turning
+    point, falling after it); holds and the plate's transient at the start are ignored.
     """
     u, theta = _pair(voltage_v, angle_deg, ("voltage_v", "angle_deg"))
     if not band_deg > 0:
@@ -172,9 +177,14 @@ def analyse_dead_zone(
     if turn < 5 or turn > u.size - 5:
         raise ExperimentDataError("the sweep must rise to its highest voltage and fall back")
     dtheta = theta - limp_home_deg
-    up, down = slice(0, turn + 1), slice(turn, None)
-    u_up, d_up = u[up], dtheta[up]
-    u_dn, d_dn = u[down], dtheta[down]
+    # only the ramps: holds (and the plate's transient at the start) are left out
+    k = np.arange(1, u.size)
+    rising = k[(k <= turn) & (np.diff(u) > 0)]
+    falling = k[(k > turn) & (np.diff(u) < 0)]
+    if rising.size < 5 or falling.size < 5:
+        raise ExperimentDataError("the sweep must rise to its highest voltage and fall back")
+    u_up, d_up = u[rising], dtheta[rising]
+    u_dn, d_dn = u[falling], dtheta[falling]
     # crossings: rising part enters the band from below, then leaves it above;
     # falling part enters from above, then leaves it below
     b_l_up = _first_crossing(u_up, d_up, -band_deg, rising=True)

@@ -37,6 +37,17 @@ def test_dead_zone_edges_gains_and_hysteresis():
     assert r.b_u_up_v > r.b_u_down_v and r.b_l_up_v > r.b_l_down_v
 
 
+def test_transient_during_the_first_hold_is_ignored():
+    # the plate starts at limp-home and falls to its starting angle during the first hold
+    plate = QuasiStaticPlate(f_s=0.05, f_k=0.05)
+    u = up_down_sweep(-2.0, 1.3, rate_v_per_s=0.1, hold_s=0.5).array()
+    theta = plate.run(u)
+    theta[:30] = np.linspace(17.5, theta[30], 30)
+    r = analyse_dead_zone(u, theta, 17.5)
+    assert r.b_l_v == pytest.approx(-1.2, rel=0.01) and r.b_u_v == pytest.approx(1.05, rel=0.01)
+    assert r.hysteresis_lower_v == pytest.approx(0.1, abs=0.01)
+
+
 def test_sweep_that_misses_an_edge_is_refused():
     plate = QuasiStaticPlate()
     u = up_down_sweep(-0.5, 1.4, rate_v_per_s=0.2).array()  # never below b_l
