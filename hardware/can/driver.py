@@ -119,6 +119,7 @@ class CanThrottleDriver(ThrottleDriver):
         self._status_t_s = math.nan
         self._applied_v = 0.0
         self.last_error: str | None = None
+        self._closed = False
         self.frames_received = 0
         self.frames_rejected = 0
         if connect_timeout_s > 0:
@@ -190,7 +191,11 @@ class CanThrottleDriver(ThrottleDriver):
         self.last_error = None
 
     def close(self) -> None:
+        """Send the safe command, close the attached node and (if opened here) the bus."""
+        if self._closed:
+            return
         self.disable()
+        self._closed = True
         if self._node is not None:
             self._node.close()
         if self._owns_bus:
@@ -252,7 +257,7 @@ class CanThrottleDriver(ThrottleDriver):
             if msg.is_remote_frame:
                 continue
             self._take(msg, now)
-        if self._rx.timed_out(now) and not (self._latched and self._bus_faults):
+        if not self._latched and self._rx.timed_out(now):
             self._latch(FaultFlag.BUS_TIMEOUT, "no valid status frame for 3 periods")
         pending = self._reset_pending_since_s
         if pending is not None and now - pending >= self.supervision.timeout_s:

@@ -51,7 +51,8 @@ class SimulatedCanThrottle(CanThrottleDriver):
     Parameters
     ----------
     unit : a unit, its address, or a ready :class:`SimulatedThrottle` (to inject its faults)
-    seed, temperature_c : of the simulated unit
+    seed, temperature_c, noise, start_deg : of the simulated unit (as
+        :class:`SimulatedThrottle`; ignored when ``unit`` is one)
     channel : virtual channel name; default a fresh one
     driver_bus_wrapper, box_bus_wrapper : wrap either side's bus (fault injection)
     command_latency_periods : see :class:`SimulatedBenchBox`
@@ -65,6 +66,8 @@ class SimulatedCanThrottle(CanThrottleDriver):
         *,
         seed: int = 0,
         temperature_c: float = 20.0,
+        noise: bool = True,
+        start_deg: float | None = None,
         channel: str | None = None,
         driver_bus_wrapper: BusWrapper | None = None,
         box_bus_wrapper: BusWrapper | None = None,
@@ -80,11 +83,13 @@ class SimulatedCanThrottle(CanThrottleDriver):
             driver_bus = driver_bus_wrapper(driver_bus)
         if box_bus_wrapper is not None:
             box_bus = box_bus_wrapper(box_bus)
+        if not isinstance(unit, SimulatedThrottle):
+            unit = SimulatedThrottle(
+                unit, seed=seed, temperature_c=temperature_c, noise=noise, start_deg=start_deg
+            )
         self.box = SimulatedBenchBox(
             box_bus,
             unit,
-            seed=seed,
-            temperature_c=temperature_c,
             timeout_periods=timeout_periods,
             max_age_periods=max_age_periods,
             command_latency_periods=command_latency_periods,
@@ -107,8 +112,9 @@ class SimulatedCanThrottle(CanThrottleDriver):
         return self.box.sim
 
     def close(self) -> None:
-        super().close()
-        self._driver_bus_handle.shutdown()
+        if not self._closed:
+            super().close()
+            self._driver_bus_handle.shutdown()
 
 
 def make_simulated_can_pair(

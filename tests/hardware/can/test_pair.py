@@ -190,3 +190,29 @@ def test_no_box_raises_not_connected() -> None:
     with pytest.raises(NotConnectedError, match="connect_timeout_s"):
         CanThrottleDriver(interface="virtual", channel="nobody-here", connect_timeout_s=0.05)
     _ = can  # python-can configures itself from the keyword arguments
+
+
+def test_bus_comes_from_python_can_configuration(monkeypatch: pytest.MonkeyPatch) -> None:
+    import can
+
+    channel = "env-configured"
+    monkeypatch.setenv("CAN_INTERFACE", "virtual")
+    monkeypatch.setenv("CAN_CHANNEL", channel)
+    listener = can.Bus(interface="virtual", channel=channel)
+    driver = CanThrottleDriver()  # no arguments: python-can reads CAN_* (and its config file)
+    driver.write(0.75)
+    msg = listener.recv(timeout=1.0)
+    assert msg is not None and msg.arbitration_id == 0x100
+    assert driver.codec.decode_command(msg.data)[0].motor_voltage_v == 0.75
+    driver.close()
+    driver.close()  # idempotent
+    listener.shutdown()
+
+
+def test_simulated_can_takes_the_simulated_unit_options() -> None:
+    unit = SimulatedCanThrottle("nominal", seed=3, noise=False, start_deg=40.0)
+    sample = unit.read()
+    assert abs(sample.sensor1_deg - 40.0) < 0.01  # one ADC step is ~0.024°
+    assert not unit.sim.noise
+    unit.close()
+    unit.close()
