@@ -235,3 +235,17 @@ def test_unit_serial_is_unique(store: Store, people: People, unit_id: int) -> No
     assert info.value.field == "connection_kind"
     with store.transaction() as s, pytest.raises(PermissionDenied):
         units.register_unit(s, people.operator, "ETB-3", "etb", "can")
+
+
+def test_an_older_version_cannot_supersede_a_newer_one(
+    store: Store, people: People, unit_id: int
+) -> None:
+    older = _proposed(store, people, unit_id)
+    newer = _proposed(store, people, unit_id)
+    with store.transaction() as s:
+        paramsets.approve(s, people.engineer2, newer, expected_etag="*", comment="v2 first")
+    with store.transaction() as s, pytest.raises(Conflict, match="older"):
+        paramsets.approve(s, people.engineer2, older, expected_etag="*", comment="v1 late")
+    with store.session() as s:
+        assert paramsets.get_set(s, older).status == "proposed"
+        assert paramsets.approved_set(s, unit_id).id == newer  # type: ignore[union-attr]
