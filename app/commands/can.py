@@ -22,6 +22,7 @@ from app.cli import CliError
 from hardware.can.codec import COUNTER_MODULO, CodecError, ThrottleCodec
 
 DEMO_FRAMES = 20
+DEMO_FAULTS = ("none", "crc", "counter", "drop", "late", "stop")
 
 
 def register(subparsers: Any) -> None:
@@ -44,6 +45,10 @@ def register(subparsers: Any) -> None:
     dump.add_argument("--json", action="store_true", help="one JSON object per line")
     dump.add_argument(
         "--demo", action="store_true", help="dump a simulated box and driver on the virtual bus"
+    )
+    dump.add_argument(
+        "--demo-fault",
+        help=f"with --demo, inject a bus fault on command frame 5: {', '.join(DEMO_FAULTS)}",
     )
     dump.set_defaults(func=dump_command)
 
@@ -78,12 +83,15 @@ def dump_command(args: argparse.Namespace, out: TextIO | None = None) -> int:
     bitrate = _positive(args.bitrate, "--bitrate", int)
     idle_s = _positive(args.idle_timeout, "--idle-timeout", float)
     codec = ThrottleCodec()
+    fault = getattr(args, "demo_fault", None)
+    if fault is not None and (not args.demo or fault not in DEMO_FAULTS):
+        raise CliError(f"--demo-fault must be one of {', '.join(DEMO_FAULTS)} with --demo")
     if args.demo:
         if args.interface or args.channel or args.bitrate:
             raise CliError(
                 "--demo runs on its own virtual bus; drop --interface/--channel/--bitrate"
             )
-        frames: Iterator[can.Message] = _demo_frames(codec)
+        frames: Iterator[can.Message] = _demo_frames(fault or "none")
     else:
         config: dict[str, Any] = {}
         if args.interface:
@@ -181,13 +189,28 @@ def _live_frames(config: dict[str, Any], idle_s: float | None) -> Iterator[can.M
         bus.shutdown()
 
 
-def _demo_frames(codec: ThrottleCodec) -> Iterator[can.Message]:
+def _demo_frames(fault: str) -> Iterator[can.Message]:
     """A simulated box and driver running a small voltage programme, seen by a sniffer."""
+    from hardware.can.inject import FaultPlan, FaultyBus
     from hardware.can.virtual import make_simulated_can_pair, open_virtual_bus, virtual_channel_name
 
+    plans = {
+        "none": None,
+        "crc": FaultPlan(corrupt={5}),
+        "counter": FaultPlan(counter_jump={5: 3}),
+        "drop": FaultPlan(drop={5}),
+        "late": FaultPlan(delay_from=(5, 2)),
+        "stop": FaultPlan(stop_after=5),
+    }
+    plan = plans[fault]
     channel = virtual_channel_name("demo")
     sniffer = open_virtual_bus(channel)
-    driver, _ = make_simulated_can_pair("nominal", seed=0, channel=channel)
+    driver, _ = make_simulated_can_pair(
+        "nominal",
+        seed=0,
+        channel=channel,
+        driver_bus_wrapper=None if plan is None else (lambda bus: FaultyBus(bus, plan)),
+    )
     try:
         k = 0
         while True:

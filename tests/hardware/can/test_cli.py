@@ -100,6 +100,8 @@ def test_live_dump_on_a_virtual_channel(capsys: pytest.CaptureFixture[str]) -> N
         (["--idle-timeout", "soon"], "--idle-timeout"),
         (["--interface", "no-such-interface"], "--interface"),
         (["--demo", "--channel", "can0"], "--demo"),
+        (["--demo-fault", "crc"], "--demo-fault"),
+        (["--demo", "--demo-fault", "melt"], "--demo-fault"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(
@@ -108,3 +110,26 @@ def test_bad_arguments_exit_2_with_one_line(
     assert main(["can", "dump", *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and names in err[0]
+
+
+def test_demo_fault_crc_shows_the_box_and_driver_going_safe(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["can", "dump", "--demo", "--demo-fault", "crc", "--count", "20"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    commands = [x for x in lines if "ThrottleCommand" in x]
+    statuses = [x for x in lines if "ThrottleStatus" in x]
+    assert "CRC BAD" in commands[5] and all("CRC ok" in x for x in commands[6:])
+    assert all("BoxFault=none" in x for x in statuses[:6])  # status k: after command k-1
+    assert all("BoxFault=crc" in x and "MotorEnabled=off" in x for x in statuses[6:])
+    assert all("MotorEnable=off" in x for x in commands[6:])  # the driver latched too
+
+
+def test_demo_fault_stop_times_the_box_out(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["can", "dump", "--demo", "--demo-fault", "stop", "--count", "14"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert sum("ThrottleCommand" in x for x in lines) == 5  # commands 0..4 only
+    statuses = [x for x in lines if "ThrottleStatus" in x]
+    # commands 5, 6, 7 missing: the box is off after the third (status 8 says so)
+    assert all("BoxFault=none" in x for x in statuses[:8])
+    assert all("BoxFault=timeout" in x for x in statuses[8:])
