@@ -20,6 +20,7 @@ from hardware.can.codec import (
 from hardware.can.crc import crc8_sae_j1850, frame_crc
 from hardware.can.driver import CanThrottleDriver
 from hardware.can.e2e import E2EReceiver, Supervision
+from hardware.can.inject import FaultPlan, FaultyBus
 from hardware.can.virtual import SimulatedCanThrottle, make_simulated_can_pair
 
 register_driver("can", CanThrottleDriver)
@@ -32,6 +33,8 @@ __all__ = [
     "Command",
     "DecodedFrame",
     "E2EReceiver",
+    "FaultPlan",
+    "FaultyBus",
     "SimulatedBenchBox",
     "SimulatedCanThrottle",
     "Status",
