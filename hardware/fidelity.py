@@ -21,7 +21,8 @@ import numpy as np
 
 from core.plant import UnitParams
 from core.plant.linearize import linearize_discrete
-from core.plant.thesis import APPENDIX_A_ABOVE, APPENDIX_A_BELOW, DiscreteModel
+from core.design.model import DiscreteModel
+from core.design.presets import THESIS_MODELS
 from hardware.simulated import SimulatedThrottle
 
 #: linearisation points near the dead-zone, as offsets from limp-home [deg]
@@ -184,7 +185,7 @@ def frequency_check(
 ) -> FrequencyCheck:
     """Largest magnitude [dB] and phase [deg] difference to a thesis model."""
     w = np.logspace(np.log10(5.0), np.log10(300.0), 60) if w_rad_s is None else w_rad_s
-    lin = linearize_discrete(unit, angle_deg, thesis_model.h, temperature_c)
+    lin = linearize_discrete(unit, angle_deg, thesis_model.h_s, temperature_c)
     sim = lin.frequency_response(w)
     ref = thesis_model.frequency_response(w)
     ratio = sim / ref
@@ -277,13 +278,13 @@ def full_check(
     sweep = sweep_check(params, seed=seed, temperature_c=temperature_c)
     fr_a = frequency_check(
         params,
-        APPENDIX_A_ABOVE,
+        THESIS_MODELS["above"],
         params.limp_home_deg + ABOVE_OFFSET_DEG,
         temperature_c=temperature_c,
     )
     fr_b = frequency_check(
         params,
-        APPENDIX_A_BELOW,
+        THESIS_MODELS["below"],
         params.limp_home_deg + BELOW_OFFSET_DEG,
         temperature_c=temperature_c,
     )

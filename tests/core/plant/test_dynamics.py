@@ -3,7 +3,7 @@ import pytest
 
 from core.plant import nominal_unit
 from core.plant.linearize import linearize, linearize_discrete
-from core.plant.thesis import APPENDIX_A_ABOVE, APPENDIX_A_BELOW
+from core.design.presets import THESIS_MODELS
 from hardware.simulated import SimulatedThrottle
 
 
@@ -25,8 +25,10 @@ def test_end_stops_hold():
 def test_stuck_plate_does_not_creep():
     sim = SimulatedThrottle(noise=False)
     _hold(sim, 1.3, 1500)  # moves above the dead-zone and sticks
+    _hold(sim, 1.3 - 0.03, 50)  # a reversal smaller than stop + break-away: it sticks
+    assert sim.stuck
     before = sim.true_angle_deg
-    theta = _hold(sim, 1.3 - 0.03, 3000)  # a reversal smaller than stop + break-away
+    theta = _hold(sim, 1.3 - 0.03, 3000)
     assert np.ptp(theta) == 0.0
     assert sim.true_angle_deg == before
 
@@ -51,7 +53,9 @@ def test_linearisation_matches_static_gain_of_the_spring_map():
 
 
 @pytest.mark.parametrize(
-    ("ref", "angle"), [(APPENDIX_A_ABOVE, 20.0), (APPENDIX_A_BELOW, 15.0)], ids=["above", "below"]
+    ("ref", "angle"),
+    [(THESIS_MODELS["above"], 20.0), (THESIS_MODELS["below"], 15.0)],
+    ids=["above", "below"],
 )
 def test_frequency_response_matches_appendix_a(ref, angle):
     w = np.logspace(np.log10(5), np.log10(300), 80)
