@@ -19,10 +19,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from core.plant import UnitParams
-from core.plant.linearize import linearize_discrete
 from core.design.model import DiscreteModel
 from core.design.presets import THESIS_MODELS
+from core.plant import UnitParams
+from core.plant.linearize import linearize_discrete
 from hardware.simulated import SimulatedThrottle
 
 #: linearisation points near the dead-zone, as offsets from limp-home [deg]

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
+from core.design.presets import THESIS_MODELS
 from core.plant import nominal_unit
 from core.plant.linearize import linearize, linearize_discrete
-from core.design.presets import THESIS_MODELS
 from hardware.simulated import SimulatedThrottle
 
 
