@@ -157,13 +157,14 @@ class _Clock:
 
 
 def test_real_time_timeout_runs_on_the_injected_clock() -> None:
-    import can
 
     from hardware.can.benchbox import SimulatedBenchBox
     from hardware.can.virtual import open_virtual_bus, virtual_channel_name
 
     channel = virtual_channel_name("rt")
-    driver_bus = can.Bus(interface="virtual", channel=channel)  # listening before the box
+    # listening before the box publishes; keeps the driver's stamps (its injected clock),
+    # so the box's gap check does not depend on how fast this test runs
+    driver_bus = open_virtual_bus(channel)
     box = SimulatedBenchBox(open_virtual_bus(channel), "nominal", max_age_periods=None)
     clock = _Clock()
     driver = CanThrottleDriver(driver_bus, clock=clock, connect_timeout_s=1.0)
