@@ -22,7 +22,7 @@ from core.identification.pem import (
     output_error,
     stabilize,
 )
-from core.identification.preprocess import Detrended, Split, detrend, split
+from core.identification.preprocess import Detrended, Split, detrend, notch, split
 from core.identification.signals import (
     Prbs,
     Signal,
@@ -102,6 +102,7 @@ __all__ = [
     "from_polynomial",
     "hankel_singular_values",
     "limp_home_from_rest",
+    "notch",
     "nrmse_fit",
     "order_comparison",
     "output_error",

@@ -59,3 +59,23 @@ def split(y: ArrayLike, u: ArrayLike, estimation_fraction: float = 0.5) -> Split
     if k < 1 or k >= ya.size:
         raise ValueError(f"a record of {ya.size} samples is too short to split")
     return Split(ya[:k], ua[:k], ya[k:], ua[k:])
+
+
+def notch(x: ArrayLike, frequency_hz: float, h_s: float = 1e-3, quality: float = 5.0) -> FloatArray:
+    """Remove one frequency with a causal second-order IIR notch (scipy ``iirnotch``).
+
+    Applied to both the input and the output of a record it leaves their linear relation
+    unchanged while removing a sinusoidal disturbance (e.g. engine vibration) from the
+    output. The record's first value is subtracted before filtering and added back, so
+    the start transient is small.
+    """
+    from scipy.signal import iirnotch, lfilter
+
+    a = np.asarray(x, dtype=np.float64).ravel()
+    nyquist_hz = 0.5 / h_s
+    if not 0 < frequency_hz < nyquist_hz:
+        raise ValueError(f"frequency_hz={frequency_hz} must lie in (0, {nyquist_hz}) Hz")
+    if not quality > 0:
+        raise ValueError(f"quality must be positive, got {quality}")
+    b, den = iirnotch(frequency_hz, quality, fs=1.0 / h_s)
+    return np.asarray(lfilter(b, den, a - a[0]) + a[0])

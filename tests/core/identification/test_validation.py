@@ -6,7 +6,7 @@ from scipy.signal import lfilter
 
 from core.identification import pem
 from core.identification.fra import FrequencyResponse
-from core.identification.preprocess import detrend, split
+from core.identification.preprocess import detrend, notch, split
 from core.identification.statespace import from_polynomial
 from core.identification.validation import (
     compare_to_fra,
@@ -121,3 +121,15 @@ def test_detrend_and_split():
     assert s.y_est.size == 70 and np.array_equal(s.u_val, -x[70:])
     with pytest.raises(ValueError, match="kind"):
         detrend(x, "quadratic")
+
+
+def test_notch_removes_a_sinusoid_and_keeps_the_io_relation():
+    t = np.arange(20000) * 1e-3
+    x = 0.3 * np.sin(2 * np.pi * 150.0 * t)
+    assert np.std(notch(x, 150.0)[2000:]) < 0.01 * 0.3
+    slow = np.sin(2 * np.pi * 2.0 * t)
+    assert np.max(np.abs(notch(slow, 150.0)[2000:] - slow[2000:])) < 0.02
+    # filtering u and y with the same filter leaves y = G u intact
+    u, y0, _, _ = data(20000, 0.0, 6)
+    m = pem.arx(notch(y0, 150.0), notch(u, 150.0), 3, 3, 1)
+    assert np.allclose(m.A, A3, atol=1e-4) and np.allclose(m.B, B3, atol=1e-5)
