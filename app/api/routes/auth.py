@@ -1,0 +1,27 @@
+"""Authentication: log in for a bearer token; who am I."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from app.api import schemas
+from app.api.deps import Ctx, CurrentActor
+from app.services import accounts
+
+router = APIRouter(prefix="/api/auth", tags=["auth"])
+
+
+@router.post(
+    "/login",
+    response_model=schemas.LoginOut,
+    responses={401: {"model": schemas.ErrorOut}, 429: {"model": schemas.ErrorOut}},
+)
+def login(ctx: Ctx, body: schemas.LoginIn) -> schemas.LoginOut:
+    """Exchange a user name and password for a JWT bearer token (rate-limited per user)."""
+    return accounts.login(ctx, body.name, body.password)
+
+
+@router.get("/me", response_model=schemas.UserOut)
+def me(ctx: Ctx, actor: CurrentActor) -> schemas.UserOut:
+    """The user the bearer token belongs to."""
+    return accounts.me(ctx, actor)

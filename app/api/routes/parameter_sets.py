@@ -1,0 +1,189 @@
+"""Parameter sets: list, get (with ETag), diff, propose, approve/reject, export, history."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Response, status
+
+from app.api import schemas
+from app.api.deps import Ctx, CurrentActor, IfMatch, OptionalIfMatch, etag_header
+from app.api.routes import Id
+from app.services import parameter_sets as sets
+
+router = APIRouter(tags=["parameter sets"])
+
+_REVIEW_ERRORS: dict[int | str, dict[str, object]] = {
+    403: {"model": schemas.ErrorOut, "description": "wrong role, or reviewing your own set"},
+    409: {"model": schemas.ErrorOut, "description": "not proposed, or lost a race"},
+    412: {"model": schemas.ErrorOut, "description": "If-Match does not match the ETag"},
+    428: {"model": schemas.ErrorOut, "description": "If-Match header missing"},
+}
+Limit = Annotated[int, Query(ge=1, le=10000)]
+
+
+def _with_etag(response: Response, out: schemas.ParameterSetOut) -> schemas.ParameterSetOut:
+    response.headers.update(etag_header(out.etag))
+    return out
+
+
+@router.get("/api/units/{unit_id}/parameter-sets", response_model=list[schemas.ParameterSetSummary])
+def list_sets(
+    ctx: Ctx, actor: CurrentActor, unit_id: Id, status: schemas.SetStatus | None = None
+) -> list[schemas.ParameterSetSummary]:
+    """List a unit's parameter sets (without content), oldest version first."""
+    return sets.list_for_unit(ctx, unit_id, status)
+
+
+@router.post(
+    "/api/units/{unit_id}/parameter-sets",
+    response_model=schemas.ParameterSetOut,
+    status_code=status.HTTP_201_CREATED,
+)
+def create_set(
+    ctx: Ctx,
+    actor: CurrentActor,
+    unit_id: Id,
+    body: schemas.ParameterSetCreateIn,
+    response: Response,
+) -> schemas.ParameterSetOut:
+    """Propose a parameter set from JSON content (or keep it a draft with propose=false)."""
+    return _with_etag(response, sets.create(ctx, actor, unit_id, body))
+
+
+@router.post(
+    "/api/units/{unit_id}/parameter-sets/import",
+    response_model=schemas.ParameterSetOut,
+    status_code=status.HTTP_201_CREATED,
+)
+def import_set(
+    ctx: Ctx,
+    actor: CurrentActor,
+    unit_id: Id,
+    body: schemas.ParameterSetImportIn,
+    response: Response,
+) -> schemas.ParameterSetOut:
+    """Propose the content of a JSON export (its hash checked) as the unit's next version."""
+    return _with_etag(response, sets.import_document(ctx, actor, unit_id, body))
+
+
+@router.get("/api/units/{unit_id}/parameter-sets/approved", response_model=schemas.ParameterSetOut)
+def get_approved(
+    ctx: Ctx, actor: CurrentActor, unit_id: Id, response: Response
+) -> schemas.ParameterSetOut:
+    """Get the unit's approved parameter set (404 when none is approved)."""
+    return _with_etag(response, sets.approved(ctx, unit_id))
+
+
+@router.get("/api/units/{unit_id}/history", response_model=list[schemas.AuditEventOut])
+def unit_history(
+    ctx: Ctx, actor: CurrentActor, unit_id: Id, limit: Limit = 1000
+) -> list[schemas.AuditEventOut]:
+    """The unit's audit trail: registration, every set's life cycle, runs."""
+    return sets.history(ctx, unit_id=unit_id, limit=limit)
+
+
+@router.post(
+    "/api/runs/{run_id}/propose",
+    response_model=schemas.ParameterSetOut,
+    status_code=status.HTTP_201_CREATED,
+    tags=["runs"],
+)
+def propose_from_run(
+    ctx: Ctx, actor: CurrentActor, run_id: Id, body: schemas.ProposeFromRunIn, response: Response
+) -> schemas.ParameterSetOut:
+    """Propose a set from a finished run's result laid over the approved set."""
+    return _with_etag(response, sets.from_run(ctx, actor, run_id, body))
+
+
+@router.get("/api/parameter-sets/{set_id}", response_model=schemas.ParameterSetOut)
+def get_set(
+    ctx: Ctx, actor: CurrentActor, set_id: Id, response: Response
+) -> schemas.ParameterSetOut:
+    """Get one parameter set with its content; the ETag header is its version tag."""
+    return _with_etag(response, sets.get(ctx, set_id))
+
+
+@router.get("/api/parameter-sets/{set_id}/diff", response_model=schemas.DiffOut)
+def diff_set(ctx: Ctx, actor: CurrentActor, set_id: Id) -> schemas.DiffOut:
+    """What the set changes against its unit's approved set, leaf by leaf."""
+    return sets.diff(ctx, set_id)
+
+
+@router.get("/api/parameter-sets/{set_id}/history", response_model=list[schemas.AuditEventOut])
+def set_history(
+    ctx: Ctx, actor: CurrentActor, set_id: Id, limit: Limit = 1000
+) -> list[schemas.AuditEventOut]:
+    """The set's audit trail (create, propose, approve/reject, supersede)."""
+    return sets.history(ctx, set_id=set_id, limit=limit)
+
+
+@router.post(
+    "/api/parameter-sets/{set_id}/propose",
+    response_model=schemas.ParameterSetOut,
+    responses=_REVIEW_ERRORS,
+)
+def propose_set(
+    ctx: Ctx,
+    actor: CurrentActor,
+    set_id: Id,
+    body: schemas.ProposeIn,
+    etag: OptionalIfMatch,
+    response: Response,
+) -> schemas.ParameterSetOut:
+    """Propose a draft for review (its content must be complete)."""
+    return _with_etag(response, sets.propose(ctx, actor, set_id, etag, body))
+
+
+@router.post(
+    "/api/parameter-sets/{set_id}/approve",
+    response_model=schemas.ParameterSetOut,
+    responses=_REVIEW_ERRORS,
+)
+def approve_set(
+    ctx: Ctx,
+    actor: CurrentActor,
+    set_id: Id,
+    body: schemas.ReviewIn,
+    etag: IfMatch,
+    response: Response,
+) -> schemas.ParameterSetOut:
+    """Approve a proposed set (If-Match required; not by its proposer); supersedes the old."""
+    return _with_etag(response, sets.review(ctx, actor, set_id, etag, "approve", body.comment))
+
+
+@router.post(
+    "/api/parameter-sets/{set_id}/reject",
+    response_model=schemas.ParameterSetOut,
+    responses=_REVIEW_ERRORS,
+)
+def reject_set(
+    ctx: Ctx,
+    actor: CurrentActor,
+    set_id: Id,
+    body: schemas.ReviewIn,
+    etag: IfMatch,
+    response: Response,
+) -> schemas.ParameterSetOut:
+    """Reject a proposed set with a reason (If-Match required; not by its proposer)."""
+    return _with_etag(response, sets.review(ctx, actor, set_id, etag, "reject", body.comment))
+
+
+@router.get(
+    "/api/parameter-sets/{set_id}/export/{fmt}",
+    response_class=Response,
+    responses={
+        200: {
+            "content": {"application/json": {}, "text/plain": {}, "application/xml": {}},
+            "description": "the export file",
+        }
+    },
+)
+def export_set(ctx: Ctx, actor: CurrentActor, set_id: Id, fmt: schemas.ExportFormat) -> Response:
+    """Download the set as JSON (lossless), DCM or ASAM CDF 2.0 XML."""
+    exported = sets.export(ctx, set_id, fmt)
+    return Response(
+        exported.text,
+        media_type=exported.media_type,
+        headers={"Content-Disposition": f'attachment; filename="{exported.filename}"'},
+    )

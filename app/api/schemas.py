@@ -1,0 +1,226 @@
+"""Request and response models of the REST API (pydantic; only at the API edge).
+
+Request bodies forbid unknown fields, so a typo is a 422 naming the field instead of
+being silently ignored.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Role = Literal["operator", "engineer", "admin"]
+ConnectionKind = Literal["simulated", "can", "simulated-can"]
+SetStatus = Literal["draft", "proposed", "approved", "rejected", "superseded"]
+RunStatus = Literal["queued", "running", "done", "failed", "cancelled"]
+ExportFormat = Literal["json", "dcm", "cdf"]
+
+
+class Body(BaseModel):
+    """Base of request bodies: unknown fields are refused."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+# --- auth and users ---------------------------------------------------------------------
+class LoginIn(Body):
+    name: str = Field(min_length=1, max_length=64)
+    password: str = Field(min_length=1, max_length=1024)
+
+
+class UserOut(BaseModel):
+    id: int
+    name: str
+    role: Role
+    active: bool
+    created_at: datetime
+
+
+class LoginOut(BaseModel):
+    access_token: str
+    token_type: Literal["bearer"] = "bearer"
+    expires_in_s: float
+    user: UserOut
+
+
+class UserCreateIn(Body):
+    name: str = Field(min_length=1, max_length=64)
+    role: Role
+    password: str | None = Field(
+        default=None, min_length=8, max_length=1024, description="omit to generate one"
+    )
+
+
+class UserCreatedOut(BaseModel):
+    user: UserOut
+    password: str | None = Field(description="the generated password (shown once), else null")
+
+
+class UserUpdateIn(Body):
+    role: Role | None = None
+    active: bool | None = None
+    password: str | None = Field(default=None, min_length=8, max_length=1024)
+
+
+class TokenCreateIn(Body):
+    name: str = Field(min_length=1, max_length=64)
+    user_id: int | None = Field(default=None, description="another user's token (admin)")
+    expires_in_s: float | None = Field(default=None, gt=0, le=10 * 365 * 86400)
+
+
+class TokenOut(BaseModel):
+    id: int
+    user_id: int
+    name: str
+    created_at: datetime
+    last_used_at: datetime | None
+    expires_at: datetime | None
+    revoked_at: datetime | None
+
+
+class TokenCreatedOut(BaseModel):
+    token: TokenOut
+    plaintext: str = Field(description="the token itself; shown only once")
+
+
+# --- units ------------------------------------------------------------------------------
+class UnitCreateIn(Body):
+    serial: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9][A-Za-z0-9._:-]*$")
+    type: str = Field(default="etb-sim", min_length=1, max_length=64)
+    connection_kind: ConnectionKind = "simulated"
+    connection_settings: dict[str, Any] = Field(
+        default_factory=dict,
+        description=(
+            "simulated / simulated-can: {address: nominal | spread:SEED:INDEX, seed?, "
+            "temperature_c?}; can: {interface, channel, bitrate?}"
+        ),
+    )
+
+
+class UnitUpdateIn(Body):
+    connection_kind: ConnectionKind | None = None
+    connection_settings: dict[str, Any] | None = None
+
+
+class UnitOut(BaseModel):
+    id: int
+    serial: str
+    type: str
+    connection_kind: ConnectionKind
+    connection_settings: dict[str, Any]
+    created_at: datetime
+    approved_version: int | None = None
+
+
+# --- parameter sets ---------------------------------------------------------------------
+class ParameterSetSummary(BaseModel):
+    id: int
+    unit_id: int
+    version: int
+    status: SetStatus
+    content_hash: str
+    comment: str
+    source_run_ids: list[int]
+    created_by: str | None
+    created_at: datetime
+    proposed_by: str | None
+    proposed_at: datetime | None
+    approved_by: str | None
+    approved_at: datetime | None
+    rejected_by: str | None
+    rejected_at: datetime | None
+    review_comment: str | None
+    superseded_at: datetime | None
+    superseded_by_id: int | None
+    etag: str
+
+
+class ParameterSetOut(ParameterSetSummary):
+    content: dict[str, Any]
+
+
+class ParameterSetCreateIn(Body):
+    content: dict[str, Any] = Field(description="SPEC §7 sections; complete unless propose=false")
+    comment: str = Field(default="", max_length=4000)
+    source_run_ids: list[int] = Field(default_factory=list)
+    propose: bool = Field(default=True, description="propose at once (else leave a draft)")
+
+
+class ParameterSetImportIn(Body):
+    document: str = Field(min_length=2, description="a JSON export of a parameter set")
+    comment: str = Field(default="", max_length=4000)
+
+
+class ProposeFromRunIn(Body):
+    comment: str = Field(default="", max_length=4000)
+    propose: bool = True
+
+
+class ProposeIn(Body):
+    comment: str | None = Field(default=None, max_length=4000)
+
+
+class ReviewIn(Body):
+    comment: str = Field(min_length=1, max_length=4000, description="the reviewer's reason")
+
+
+class ChangeOut(BaseModel):
+    path: str
+    kind: Literal["added", "removed", "changed"]
+    old: Any
+    new: Any
+
+
+class DiffOut(BaseModel):
+    set_id: int
+    version: int
+    base_set_id: int | None
+    base_version: int | None
+    changes: list[ChangeOut]
+
+
+class AuditEventOut(BaseModel):
+    id: int
+    at: datetime
+    actor_name: str
+    actor_role: str
+    action: str
+    unit_id: int | None
+    parameter_set_id: int | None
+    version: int | None
+    old_content_hash: str | None
+    new_content_hash: str | None
+    reason: str | None
+    details: dict[str, Any]
+    event_hash: str
+
+
+# --- runs -------------------------------------------------------------------------------
+class RunOut(BaseModel):
+    id: int
+    unit_id: int
+    kind: str
+    inputs: dict[str, Any]
+    status: RunStatus
+    progress_percent: float
+    metrics: dict[str, Any] | None
+    result: dict[str, Any] | None
+    has_trace: bool
+    error: str | None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+
+
+# --- service ----------------------------------------------------------------------------
+class HealthOut(BaseModel):
+    status: Literal["ok", "degraded"]
+    database: Literal["ok", "unreachable"]
+    version: str
+
+
+class ErrorOut(BaseModel):
+    detail: str
+    field: str | None = None

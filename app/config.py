@@ -1,0 +1,43 @@
+"""Server settings (pydantic-settings): environment variables with the ``THROTTLELAB_`` prefix.
+
+``THROTTLELAB_DATA_DIR`` (default ``./data``) holds the SQLite file, the JWT secret and
+traces; ``THROTTLELAB_DATABASE_URL`` selects another database (PostgreSQL);
+``THROTTLELAB_JWT_SECRET`` overrides the secret file. ``throttlelab serve`` options override
+the environment.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from app.security import DEFAULT_JWT_TTL_S
+
+REPO_FRONTEND_DIST = Path(__file__).resolve().parents[1] / "frontend" / "dist"
+
+
+class Settings(BaseSettings):
+    """Everything the server needs to start; see the module docstring for the sources."""
+
+    model_config = SettingsConfigDict(env_prefix="THROTTLELAB_", extra="ignore")
+
+    data_dir: Path = Path("data")
+    database_url: str | None = None
+    host: str = "127.0.0.1"
+    port: int = Field(default=8000, ge=0, le=65535)
+    sim_units: int = Field(default=0, ge=0, le=1000)
+    sim_spread_seed: int = 1
+    demo: bool = False
+    jwt_secret: str | None = Field(default=None, min_length=32)
+    token_ttl_s: float = Field(default=DEFAULT_JWT_TTL_S, gt=0)
+    login_max_failures: int = Field(default=5, ge=1)
+    login_window_s: float = Field(default=60.0, gt=0)
+    frontend_dir: Path = REPO_FRONTEND_DIST
+
+    def resolved_database_url(self) -> str:
+        """The database URL: ``database_url`` if set, else the SQLite file in ``data_dir``."""
+        from app.store import sqlite_url
+
+        return self.database_url or sqlite_url(self.data_dir)

@@ -1,0 +1,84 @@
+"""The FastAPI application: ``create_app(settings)``.
+
+``create_app`` opens (and migrates) the store, loads the JWT secret, creates the demo
+users and the start-up simulated units when the settings ask for them, and wires the
+routes, the error handlers and the metrics middleware. The frontend build in
+``settings.frontend_dir`` is served at ``/`` when it exists; otherwise ``/`` is a small
+page linking the API docs.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from fastapi.staticfiles import StaticFiles
+
+from app import security
+from app.api import errors
+from app.api.middleware import RequestMetrics
+from app.api.routes import auth, parameter_sets, runs, service, units, users
+from app.config import Settings
+from app.services import bootstrap
+from app.services import units as unit_services
+from app.services.context import AppContext
+from app.services.limiter import LoginLimiter
+from app.store import Store, open_store
+
+log = logging.getLogger("app")
+
+API_DESCRIPTION = (
+    "ThrottleLab: calibration workbench for electronic throttle bodies. "
+    "Authenticate with `POST /api/auth/login` (JWT) or an API token from `POST /api/tokens`, "
+    "then send `Authorization: Bearer <token>`."
+)
+
+
+def build_context(settings: Settings, store: Store | None = None) -> AppContext:
+    """Open the store and load the secret; run the start-up chores the settings ask for."""
+    store = store or open_store(settings.resolved_database_url())
+    secret = settings.jwt_secret or security.load_or_create_secret(settings.data_dir)
+    ctx = AppContext(
+        settings=settings,
+        store=store,
+        jwt_secret=secret,
+        limiter=LoginLimiter(settings.login_max_failures, settings.login_window_s),
+    )
+    if settings.demo:
+        ctx.demo_credentials = bootstrap.ensure_demo_users(ctx)
+    if settings.sim_units:
+        created = unit_services.ensure_sim_units(ctx, settings.sim_units)
+        if created:
+            log.info("registered simulated units %s", ", ".join(created))
+    return ctx
+
+
+def create_app(settings: Settings | None = None, *, store: Store | None = None) -> FastAPI:
+    """The ThrottleLab application for ``settings`` (default: from the environment)."""
+    settings = settings or Settings()
+    ctx = build_context(settings, store)
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        yield
+        ctx.store.dispose()
+
+    app = FastAPI(
+        title="ThrottleLab",
+        description=API_DESCRIPTION,
+        version="0.1",
+        lifespan=lifespan,
+    )
+    app.state.ctx = ctx
+    errors.install(app)
+    for module in (auth, users, units, parameter_sets, runs, service):
+        app.include_router(module.router)
+    app.add_middleware(RequestMetrics, metrics=ctx.metrics)
+    frontend = settings.frontend_dir
+    if frontend.is_dir() and (frontend / "index.html").is_file():
+        app.mount("/", StaticFiles(directory=frontend, html=True), name="frontend")
+    else:
+        app.add_api_route("/", service.index, include_in_schema=False)
+    return app

@@ -1,0 +1,114 @@
+"""Logins, bearer resolution, user administration and API tokens."""
+
+from __future__ import annotations
+
+from app import security
+from app.api import schemas
+from app.services import views
+from app.services.context import AppContext
+from app.store import Actor, StoreError, Unauthenticated, users
+from app.store.permissions import require
+
+
+class RateLimited(StoreError):
+    """Too many failed logins for one user name; retry after ``retry_after_s``."""
+
+    http_status = 429
+
+    def __init__(self, name: str, retry_after_s: int) -> None:
+        super().__init__(f"too many failed logins for user {name!r}; retry in {retry_after_s} s")
+        self.name = name
+        self.retry_after_s = retry_after_s
+
+
+def login(ctx: AppContext, name: str, password: str) -> schemas.LoginOut:
+    """A JWT for valid credentials; Unauthenticated or RateLimited otherwise."""
+    wait_s = ctx.limiter.retry_after_s(name)
+    if wait_s:
+        ctx.metrics.observe_login("limited")
+        raise RateLimited(name, wait_s)
+    try:
+        with ctx.store.session() as session:
+            user = users.authenticate(session, name, password)
+            token = users.issue_bearer(user, ctx.jwt_secret, ttl_s=ctx.settings.token_ttl_s)
+            out = views.user(user)
+    except Unauthenticated:
+        ctx.limiter.failed(name)
+        ctx.metrics.observe_login("failed")
+        raise
+    ctx.limiter.succeeded(name)
+    ctx.metrics.observe_login("ok")
+    return schemas.LoginOut(access_token=token, expires_in_s=ctx.settings.token_ttl_s, user=out)
+
+
+def actor_for(ctx: AppContext, bearer: str) -> Actor:
+    """The actor behind a bearer value (JWT or API token); Unauthenticated otherwise."""
+    with ctx.store.transaction() as session:  # API tokens stamp last_used_at
+        return users.authenticate_bearer(session, bearer, ctx.jwt_secret)
+
+
+def me(ctx: AppContext, actor: Actor) -> schemas.UserOut:
+    """The calling user."""
+    if actor.user_id is None:
+        raise Unauthenticated("no user behind this token")
+    with ctx.store.session() as session:
+        return views.user(users.get_user(session, actor.user_id))
+
+
+def list_users(ctx: AppContext, actor: Actor) -> list[schemas.UserOut]:
+    """Every user (admin)."""
+    require(actor, "user.manage")
+    with ctx.store.session() as session:
+        return [views.user(u) for u in users.list_users(session)]
+
+
+def create_user(
+    ctx: AppContext, actor: Actor, body: schemas.UserCreateIn
+) -> schemas.UserCreatedOut:
+    """A new user (admin); a password is generated when none is given."""
+    require(actor, "user.manage")
+    password = body.password or security.generate_password()
+    with ctx.store.transaction() as session:
+        user = users.create_user(session, actor, body.name, body.role, password)
+        out = views.user(user)
+    return schemas.UserCreatedOut(user=out, password=None if body.password else password)
+
+
+def update_user(
+    ctx: AppContext, actor: Actor, user_id: int, body: schemas.UserUpdateIn
+) -> schemas.UserOut:
+    """Change a user's role, active flag or password (admin; own password: anyone)."""
+    with ctx.store.transaction() as session:
+        user = users.update_user(
+            session, actor, user_id, role=body.role, active=body.active, password=body.password
+        )
+        return views.user(user)
+
+
+def create_token(
+    ctx: AppContext, actor: Actor, body: schemas.TokenCreateIn
+) -> schemas.TokenCreatedOut:
+    """A new API token for the caller (or, for an admin, another user)."""
+    with ctx.store.transaction() as session:
+        issued = users.create_api_token(
+            session, actor, body.name, user_id=body.user_id, expires_in_s=body.expires_in_s
+        )
+        return schemas.TokenCreatedOut(token=views.token(issued.token), plaintext=issued.plaintext)
+
+
+def list_tokens(ctx: AppContext, actor: Actor, user_id: int | None) -> list[schemas.TokenOut]:
+    """The caller's tokens, or (admin) another user's."""
+    owner = actor.user_id if user_id is None else user_id
+    if owner is None:
+        return []
+    if owner != actor.user_id:
+        require(actor, "user.manage")
+    with ctx.store.session() as session:
+        users.get_user(session, owner)
+        return [views.token(t) for t in users.list_api_tokens(session, owner)]
+
+
+def revoke_token(ctx: AppContext, actor: Actor, token_id: int) -> schemas.TokenOut:
+    """Revoke a token (its owner or an admin)."""
+    with ctx.store.transaction() as session:
+        return views.token(users.revoke_api_token(session, actor, token_id))
