@@ -1,0 +1,208 @@
+"""Pacing of the loop: ``realtime`` (absolute 1 ms deadlines) and ``lockstep`` (on demand).
+
+Realtime: the control thread sleeps until ``spin_s`` before the deadline, then spins on
+``perf_counter_ns``. Lateness (wake time - deadline) goes into a 1 µs histogram in shared
+memory (percentiles are computed by readers, never here). When a deadline is missed by
+more than a period, the skipped slots are counted as overruns and the next deadline
+moves to the next future slot: the loop skips, it never bursts to catch up. More than
+``max_consecutive_overruns`` skipped slots in a row latch ``OVERRUN`` (motor off).
+
+Lockstep: the loop waits for commands; ``run {ticks: N}`` runs N ticks as fast as
+possible (polling commands between ticks) and then replies, so tests never sleep.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from typing import Any
+
+from app.runtime import layout as L
+from app.runtime.loop import UnitLoop
+from app.runtime.protocol import Granted, RuntimeCommandError, RuntimeConfig, RuntimeFault
+
+Reply = Callable[[int, bool, Any], None]
+_perf_ns = time.perf_counter_ns
+
+
+def apply_realtime_privileges(config: RuntimeConfig) -> tuple[Granted, str]:
+    """Pin the calling thread to a CPU and ask for SCHED_FIFO; returns what was granted.
+
+    Both apply to the calling thread only (Linux semantics of pid 0), so threads the
+    worker started before (the event sender) stay unpinned and SCHED_OTHER.
+    """
+    granted = Granted.NONE
+    parts = []
+    if hasattr(os, "sched_setaffinity"):
+        try:
+            allowed = sorted(os.sched_getaffinity(0))
+            cpu = allowed[-1] if config.cpu is None else int(config.cpu)
+            os.sched_setaffinity(0, {cpu})
+            granted |= Granted.AFFINITY
+            parts.append(f"affinity cpu {cpu}: granted")
+        except (OSError, ValueError) as exc:
+            parts.append(f"affinity: refused ({exc})")
+    else:
+        parts.append("affinity: not supported by this OS")
+    if config.realtime_priority is None:
+        parts.append("SCHED_FIFO: not requested")
+    elif hasattr(os, "sched_setscheduler"):
+        try:
+            prio = int(config.realtime_priority)
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+            granted |= Granted.SCHED_FIFO
+            parts.append(f"SCHED_FIFO priority {prio}: granted")
+        except (OSError, ValueError) as exc:
+            parts.append(f"SCHED_FIFO: refused ({exc})")
+    else:
+        parts.append("SCHED_FIFO: not supported by this OS")
+    return granted, "; ".join(parts)
+
+
+class Runner:
+    """Runs a :class:`UnitLoop` with commands from ``conn`` and health in the header."""
+
+    def __init__(self, loop: UnitLoop, conn: Connection, reply: Reply, hist_mv: memoryview) -> None:
+        self.loop = loop
+        for i in range(len(hist_mv)):  # health restarts with each worker
+            hist_mv[i] = 0
+        self._hist = hist_mv
+        self.conn = conn
+        self.reply = reply
+        self.config = loop.config
+        self.stopping = False
+        self._run_rid: int | None = None
+        self._run_left = 0
+        seg_hdr = loop._hdr
+        self._hdr = seg_hdr
+        self.period_ns = round(self.config.period_s * 1e9)
+        seg_hdr[L.H_PERIOD_NS] = self.period_ns
+        for slot in (
+            L.H_HEARTBEAT,
+            L.H_TICKS,
+            L.H_OVERRUNS,
+            L.H_OVERRUN_RUN,
+            L.H_LONGEST_RUN,
+            L.H_LATE_MAX_NS,
+            L.H_LATE_LAST_NS,
+            L.H_COMPUTE_LAST_NS,
+            L.H_COMPUTE_MAX_NS,
+        ):
+            seg_hdr[slot] = 0
+
+    # --- commands -------------------------------------------------------------------
+    def _dispatch(self, msg: Any) -> None:
+        try:
+            rid, name, args = msg
+        except (TypeError, ValueError):
+            return  # not a command tuple; nobody to answer
+        try:
+            if name == "stop":
+                self.stopping = True
+                self.reply(rid, True, {"stopped": True})
+            elif name == "run":
+                if self.config.pacing != "lockstep":
+                    raise RuntimeCommandError("run is for lockstep pacing only")
+                if self._run_rid is not None:
+                    raise RuntimeCommandError("a run is already in progress")
+                ticks = int(args.get("ticks", 0))
+                if ticks < 0:
+                    raise RuntimeCommandError(f"ticks must be >= 0, got {args.get('ticks')}")
+                self._run_rid, self._run_left = rid, ticks
+            else:
+                self.reply(rid, True, self.loop.handle(rid, name, args or {}))
+        except (RuntimeCommandError, ValueError, TypeError) as exc:
+            self.reply(rid, False, str(exc))
+        except Exception as exc:
+            self.reply(rid, False, f"{type(exc).__name__}: {exc}")
+
+    def poll_commands(self, timeout_s: float = 0.0, limit: int = 8) -> None:
+        """Handle up to ``limit`` pending commands (waits up to ``timeout_s`` for one)."""
+        conn = self.conn
+        n = 0
+        while n < limit and conn.poll(timeout_s if n == 0 else 0.0):
+            try:
+                msg = conn.recv()
+            except (EOFError, OSError):
+                self.stopping = True  # the app is gone: stop (the motor goes off)
+                return
+            self._dispatch(msg)
+            n += 1
+
+    # --- pacings --------------------------------------------------------------------
+    def _tick_accounting(self, t0: int) -> None:
+        hdr = self._hdr
+        dt = _perf_ns() - t0
+        hdr[L.H_COMPUTE_LAST_NS] = dt
+        if dt > hdr[L.H_COMPUTE_MAX_NS]:
+            hdr[L.H_COMPUTE_MAX_NS] = dt
+        hdr[L.H_TICKS] = self.loop.tick_index
+        hdr[L.H_HEARTBEAT] += 1
+
+    def run_lockstep(self) -> None:
+        """Idle on commands; run ticks while a ``run`` is pending."""
+        loop = self.loop
+        while not self.stopping:
+            if self._run_rid is None:
+                self.poll_commands(timeout_s=0.05)
+                continue
+            if self._run_left > 0:
+                t0 = _perf_ns()
+                self.poll_commands()
+                loop.tick()
+                self._run_left -= 1
+                self._tick_accounting(t0)
+            else:
+                rid, self._run_rid = self._run_rid, None
+                self.reply(rid, True, {"tick": loop.tick_index, "seq": loop.seq})
+
+    def run_realtime(self) -> None:
+        """Absolute-deadline pacing until ``stop``."""
+        loop = self.loop
+        hdr = self._hdr
+        hist = self._hist
+        nbins_last = L.HIST_BINS - 1
+        period = self.period_ns
+        spin = round(self.config.spin_s * 1e9)
+        max_run = self.config.max_consecutive_overruns
+        sleep = time.sleep
+        perf = _perf_ns
+        # a priming tick outside the schedule: first calls load compiled code (numba)
+        t0 = perf()
+        self.poll_commands()
+        loop.tick()
+        self._tick_accounting(t0)
+        deadline = perf() + period
+        while not self.stopping:
+            now = perf()
+            remaining = deadline - now
+            if remaining > spin:
+                sleep((remaining - spin) * 1e-9)
+            now = perf()
+            while now < deadline:
+                now = perf()
+            late = now - deadline
+            hist[min(late // L.HIST_BIN_NS, nbins_last)] += 1
+            hdr[L.H_LATE_LAST_NS] = late
+            if late > hdr[L.H_LATE_MAX_NS]:
+                hdr[L.H_LATE_MAX_NS] = late
+            if late > period:
+                missed = late // period
+                deadline += missed * period
+                hdr[L.H_OVERRUNS] += missed
+                run = hdr[L.H_OVERRUN_RUN] + missed
+                hdr[L.H_OVERRUN_RUN] = run
+                if run > hdr[L.H_LONGEST_RUN]:
+                    hdr[L.H_LONGEST_RUN] = run
+                if run > max_run and not loop.faults & RuntimeFault.OVERRUN:
+                    loop._latch(
+                        RuntimeFault.OVERRUN, f"{run} consecutive missed deadlines (> {max_run})"
+                    )
+            elif hdr[L.H_OVERRUN_RUN]:
+                hdr[L.H_OVERRUN_RUN] = 0
+            self.poll_commands()
+            loop.tick()
+            self._tick_accounting(now)
+            deadline += period

@@ -1,0 +1,116 @@
+"""The worker process: opens the unit, builds the law, runs the paced loop.
+
+Started by :class:`app.runtime.supervisor.UnitRuntime` with the ``spawn`` start method,
+so it has its own interpreter (and GIL). Replies and events go back through a sender
+thread, so a slow app (or a large experiment record) never blocks the control thread.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import os
+import queue
+import signal
+import threading
+import traceback
+from multiprocessing.connection import Connection
+from typing import Any
+
+from app.runtime import layout as L
+from app.runtime.loop import GuardedDriver, UnitLoop, build_law
+from app.runtime.pacing import Runner, apply_realtime_privileges
+from app.runtime.protocol import DriverSpec, Granted, RuntimeConfig
+from hardware.base import ThrottleDriver
+
+
+def open_driver(spec: DriverSpec) -> ThrottleDriver:
+    """Open a registered driver by name (the CAN drivers register on import)."""
+    import hardware
+
+    with contextlib.suppress(ImportError):
+        import hardware.can
+    return hardware.driver_class(spec.name)(**spec.kwargs)
+
+
+class _Sender:
+    """A thread that sends queued events to the app; ``put`` never blocks."""
+
+    def __init__(self, conn: Connection) -> None:
+        self._conn = conn
+        self._q: queue.SimpleQueue[tuple[Any, ...] | None] = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._run, name="runtime-sender", daemon=True)
+        self._thread.start()
+
+    def put(self, event: tuple[Any, ...]) -> None:
+        self._q.put(event)
+
+    def reply(self, rid: int, ok: bool, payload: Any) -> None:
+        self._q.put(("reply", rid, ok, payload))
+
+    def _run(self) -> None:
+        while True:
+            event = self._q.get()
+            if event is None:
+                return
+            try:
+                self._conn.send(event)
+            except (OSError, EOFError, ValueError):
+                return  # the app is gone
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        self._q.put(None)
+        self._thread.join(timeout_s)
+
+
+def worker_main(
+    config: RuntimeConfig, segment_name: str, cmd_conn: Connection, evt_conn: Connection
+) -> None:
+    """Entry point of the worker process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the app stops us, not the terminal
+    segment = L.TelemetrySegment.attach(segment_name)
+    hdr = segment.header_mv
+    sender = _Sender(evt_conn)
+    driver: ThrottleDriver | None = None
+    try:
+        try:
+            driver = open_driver(config.driver)
+            guarded = GuardedDriver(driver, hdr)
+            law = build_law(config.law) if config.law is not None else None
+            loop = UnitLoop(guarded, law, config, segment, sender.put)
+            runner = Runner(loop, cmd_conn, sender.reply, segment.hist_mv)
+        except Exception as exc:
+            sender.put(("startup_error", f"{type(exc).__name__}: {exc}"))
+            raise SystemExit(1) from None
+        granted, line = Granted.NONE, "lockstep pacing: no affinity, no SCHED_FIFO"
+        if config.pacing == "realtime":
+            granted, line = apply_realtime_privileges(config)
+        hdr[L.H_GRANTED] = int(granted)
+        hdr[L.H_PACING] = 1 if config.pacing == "realtime" else 0
+        hdr[L.H_PID] = os.getpid()
+        hdr[L.H_GENERATION] += 1
+        hdr[L.H_STATE] = L.STATE_RUNNING
+        sender.put(("ready", {"pid": os.getpid(), "granted": int(granted), "line": line}))
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+        try:
+            if config.pacing == "realtime":
+                runner.run_realtime()
+            else:
+                runner.run_lockstep()
+        except BaseException:
+            sender.put(("crash", traceback.format_exc()))
+            raise
+        finally:
+            gc.enable()
+        hdr[L.H_STATE] = L.STATE_STOPPED
+    finally:
+        if driver is not None:
+            with contextlib.suppress(Exception):
+                driver.disable()
+            with contextlib.suppress(Exception):
+                driver.close()
+        sender.close()
+        del hdr
+        segment.close()
