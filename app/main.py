@@ -13,7 +13,8 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI
+from fastapi import APIRouter, FastAPI
+from fastapi.routing import APIRoute
 from fastapi.staticfiles import StaticFiles
 
 from app import security
@@ -55,6 +56,13 @@ def build_context(settings: Settings, store: Store | None = None) -> AppContext:
     return ctx
 
 
+def _docstrings_as_summaries(router: APIRouter) -> None:
+    """Use each route's one-line docstring as its OpenAPI summary."""
+    for route in router.routes:
+        if isinstance(route, APIRoute) and route.summary is None and route.description:
+            route.summary = route.description.strip().splitlines()[0].rstrip(".")
+
+
 def create_app(settings: Settings | None = None, *, store: Store | None = None) -> FastAPI:
     """The ThrottleLab application for ``settings`` (default: from the environment)."""
     settings = settings or Settings()
@@ -74,6 +82,7 @@ def create_app(settings: Settings | None = None, *, store: Store | None = None) 
     app.state.ctx = ctx
     errors.install(app)
     for module in (auth, users, units, parameter_sets, runs, service):
+        _docstrings_as_summaries(module.router)
         app.include_router(module.router)
     app.add_middleware(RequestMetrics, metrics=ctx.metrics)
     frontend = settings.frontend_dir

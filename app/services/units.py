@@ -8,6 +8,7 @@ from app.api import schemas
 from app.services import views
 from app.services.context import AppContext
 from app.store import SYSTEM, Actor, Conflict, ValidationError, paramsets, units
+from app.store.permissions import require
 
 SIMULATED_KINDS = ("simulated", "simulated-can")
 _SIM_KEYS = {"address", "seed", "temperature_c", "noise"}
@@ -83,6 +84,7 @@ def _out(session: Any, row: Any) -> schemas.UnitOut:
 
 def register(ctx: AppContext, actor: Actor, body: schemas.UnitCreateIn) -> schemas.UnitOut:
     """Register a unit (engineer or admin)."""
+    require(actor, "unit.register")
     settings = checked_settings(body.connection_kind, body.connection_settings)
     with ctx.store.transaction() as session:
         row = units.register_unit(
@@ -95,6 +97,7 @@ def update(
     ctx: AppContext, actor: Actor, unit_id: int, body: schemas.UnitUpdateIn
 ) -> schemas.UnitOut:
     """Change how a unit is reached (admin)."""
+    require(actor, "unit.update")
     with ctx.store.transaction() as session:
         row = units.get_unit(session, unit_id)
         kind = body.connection_kind or row.connection_kind
