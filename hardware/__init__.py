@@ -32,3 +32,6 @@ __all__ = [
     "driver_names",
     "register_driver",
 ]
+
+# importing the CAN package registers the "can" and "simulated-can" drivers
+import hardware.can  # noqa: E402, F401

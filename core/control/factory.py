@@ -1,0 +1,82 @@
+"""Named controllers built for a unit: the thesis' design and ThrottleLab's own.
+
+``thesis``: the Appendix A models and weights (thesis §13) with hard compensation, the
+compensation softened over 3 samples and the overlapping-spring fix — its best result
+(Table 8).
+
+``tuned``: LQG designed on the unit's own linearisation near the dead-zone (physical
+state basis, the same in both regions, so region switching is bumpless by
+construction), with reference feed-forward through the model's steady state and
+disturbance-estimate feedback. Its weights are a first candidate: it does not yet meet
+SPEC §2 on the nonlinear unit (see issue 3's notes); the battery reports it honestly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.control.law import ControlLaw, DeadZone, LawConfig
+from core.design.lqg import ControllerWeights, LqgDesign, LqgWeights, ObserverWeights, design_lqg
+from core.design.model import make_model
+from core.design.presets import preset
+from core.plant import UnitParams
+from core.plant.linearize import linearize_discrete
+
+CONTROLLERS = ("thesis", "tuned")
+_R2D = 180.0 / np.pi
+
+
+def thesis_law(dead_zone: DeadZone, **config: object) -> ControlLaw:
+    """The thesis' LQG pair with hard compensation and the overlap fix."""
+    models, weights = preset("thesis")
+    above = design_lqg(models["above"], weights["above"])
+    below = design_lqg(models["below"], weights["below"])
+    options: dict[str, object] = {"compensation": "hard", "soften_samples": 3, "overlap_fix": True}
+    options.update(config)
+    cfg = LawConfig(**options)  # type: ignore[arg-type]
+    return ControlLaw(above, below, dead_zone, cfg)
+
+
+def tuned_designs(
+    unit: UnitParams, temperature_c: float | None = None, offset_deg: float = 2.5
+) -> tuple[LqgDesign, LqgDesign]:
+    """LQG designs on the unit's linearisation ``offset_deg`` above and below limp-home."""
+    out = []
+    for off in (offset_deg, -offset_deg):
+        lin = linearize_discrete(unit, unit.limp_home_deg + off, 1e-3, temperature_c)
+        model = make_model(lin.A, lin.B, lin.C, 0.0, 1e-3)
+        ctrl = ControllerWeights.make(
+            Q1=[1.0 * _R2D**2, 1e-4 * _R2D**2, 0.0, 0.1],
+            Q2=1.0,
+            Q12=[0.0, 0.0, 0.0, 0.0],
+            q=[0.0, 0.0, 0.0, 1.0],
+            alpha=0.0,
+        )
+        obs = ObserverWeights.make(
+            R1=[1e-6, 1e-2, 1e-2, 1e-1],
+            R2=3e-4,
+            R12=[0.0, 0.0, 0.0, 0.0],
+            q=[0.0, 0.0, 0.0, 1.0],
+            alpha=0.0,
+        )
+        out.append(design_lqg(model, LqgWeights(ctrl, obs)))
+    return out[0], out[1]
+
+
+def make_law(
+    name: str, unit: UnitParams, dead_zone: DeadZone, *, temperature_c: float | None = None
+) -> ControlLaw:
+    """A named controller for ``unit`` using the given dead-zone estimates."""
+    if name == "thesis":
+        return thesis_law(dead_zone, voltage_limit_v=unit.voltage_limit_v)
+    if name == "tuned":
+        above, below = tuned_designs(unit, temperature_c)
+        cfg = LawConfig(
+            compensation="hard",
+            soften_samples=0,
+            feedforward=True,
+            disturbance_feedback=True,
+            voltage_limit_v=unit.voltage_limit_v,
+        )
+        return ControlLaw(above, below, dead_zone, cfg)
+    raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")

@@ -1,0 +1,169 @@
+"""The compiled 1 ms tick of the gain-scheduled LQG law with dead-zone compensation.
+
+Two regions (0 = above, 1 = below the estimated dead-zone position). Each region has
+its own observer (predictor form, extended with an input-disturbance state, thesis
+eq. 9.12), state feedback with integral action (eq. 6.13, ``x_i⁺ = x_i + h (r − y)``,
+``u = −L [x̂; x_i]``) and an optional reference feed-forward ``u += L_x N_x r + N_u r``.
+Both regions' observers run every tick on the same data; the inactive controller's
+integrator tracks the applied signal (thesis Fig. 19), which makes switching bumpless
+and is the anti-windup when the voltage saturates.
+
+The angle and reference enter relative to the estimated dead-zone position; the linear
+controllers act on ``u_d`` and the compensation adds ``b_u`` or ``b_l`` (hard, §8.3),
+an interpolation over a band (soft, §8.4), or switches on the reference side (the
+production "feed-forward" compensation); a switch of the compensation is softened over
+a few samples (§10.2), and the overlapping-spring fix (§10.3) switches early when the
+plate decelerates while approaching the dead-zone.
+
+All arrays are preallocated; the tick allocates nothing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# configuration vector
+C_H, C_VMAX, C_COMP, C_SOFT_BAND, C_SOFTEN_N = 0, 1, 2, 3, 4
+C_FIX, C_FIX_BAND, C_USE_FF, C_DIST_FB, C_PREFILTER = 5, 6, 7, 8, 9
+C_B_U, C_B_L, C_DZPOS, C_SWITCH_HYST = 10, 11, 12, 13
+N_CONFIG = 14
+
+COMP_NONE, COMP_HARD, COMP_SOFT, COMP_REFERENCE = 0, 1, 2, 3
+
+# misc state vector
+S_RF, S_COMP, S_COMP_FROM, S_SOFTEN_K, S_REGION, S_Y1, S_Y2, S_UD, S_COMP_TARGET = range(9)
+S_TICKS, S_V = 9, 10
+N_STATE = 11
+
+
+@njit(cache=True)
+def tick(
+    y_deg: float,
+    r_deg: float,
+    cfg: np.ndarray,
+    phi: np.ndarray,
+    gam: np.ndarray,
+    co: np.ndarray,
+    kk: np.ndarray,
+    ll: np.ndarray,
+    nx: np.ndarray,
+    nu: np.ndarray,
+    xh: np.ndarray,
+    xi: np.ndarray,
+    st: np.ndarray,
+) -> float:
+    """One control tick: measured angle and reference in, motor voltage out."""
+    m = phi.shape[1]
+    n = m - 1
+    h = cfg[C_H]
+    dz = cfg[C_DZPOS]
+    # reference prefilter
+    a_f = cfg[C_PREFILTER]
+    if st[S_TICKS] == 0.0:
+        st[S_RF] = r_deg
+        st[S_Y1] = y_deg
+        st[S_Y2] = y_deg
+    rf = a_f * st[S_RF] + (1.0 - a_f) * r_deg
+    st[S_RF] = rf
+    yr = y_deg - dz
+    rr = rf - dz
+    # region by the measured angle, with a little hysteresis
+    region = int(st[S_REGION])
+    hyst = cfg[C_SWITCH_HYST]
+    if region == 0 and yr < -hyst:
+        region = 1
+    elif region == 1 and yr > hyst:
+        region = 0
+    st[S_REGION] = region
+    # controller outputs of both regions
+    u0 = 0.0
+    u1 = 0.0
+    for j in range(2):
+        u = -ll[j, n] * xi[j]
+        for k in range(n):
+            u -= ll[j, k] * xh[j, k]
+        if cfg[C_USE_FF] != 0.0:
+            ff = nu[j]
+            for k in range(n):
+                ff += ll[j, k] * nx[j, k]
+            u += ff * rr
+        if cfg[C_DIST_FB] != 0.0:
+            u -= xh[j, n]
+        if j == 0:
+            u0 = u
+        else:
+            u1 = u
+    ud = u0 if region == 0 else u1
+    # dead-zone compensation
+    mode = cfg[C_COMP]
+    b_u, b_l = cfg[C_B_U], cfg[C_B_L]
+    if mode == COMP_NONE:
+        target = 0.0
+    elif mode == COMP_REFERENCE:
+        target = b_u if rr >= 0.0 else b_l
+    elif mode == COMP_SOFT:
+        w = cfg[C_SOFT_BAND]
+        if yr >= w:
+            target = b_u
+        elif yr <= -w:
+            target = b_l
+        else:
+            target = b_l + (b_u - b_l) * (yr + w) / (2.0 * w)
+    else:
+        target = b_u if region == 0 else b_l
+    if cfg[C_FIX] != 0.0 and mode != COMP_NONE and abs(yr) < cfg[C_FIX_BAND]:
+        acc = y_deg - 2.0 * st[S_Y1] + st[S_Y2]
+        vel = y_deg - st[S_Y1]
+        if rr > 0.0 and yr < 0.0 and vel > 0.0 and acc < 0.0:
+            target = b_u  # stepping up: decelerating before the dead-zone
+        elif rr < 0.0 and yr > 0.0 and vel < 0.0 and acc > 0.0:
+            target = b_l  # stepping down
+    st[S_Y2] = st[S_Y1]
+    st[S_Y1] = y_deg
+    # soften a jump of the compensation over a few samples
+    n_soft = cfg[C_SOFTEN_N]
+    if mode == COMP_HARD or mode == COMP_REFERENCE:
+        if target != st[S_COMP_TARGET]:
+            st[S_COMP_FROM] = st[S_COMP]
+            st[S_SOFTEN_K] = 0.0
+            st[S_COMP_TARGET] = target
+        if n_soft > 0.0 and st[S_SOFTEN_K] < n_soft:
+            st[S_SOFTEN_K] += 1.0
+            f = st[S_SOFTEN_K] / n_soft
+            comp = st[S_COMP_FROM] + (target - st[S_COMP_FROM]) * f
+        else:
+            comp = target
+    else:
+        comp = target
+        st[S_COMP_TARGET] = target
+    st[S_COMP] = comp
+    v = ud + comp
+    vmax = cfg[C_VMAX]
+    if v > vmax:
+        v = vmax
+    elif v < -vmax:
+        v = -vmax
+    u_lin = v - comp
+    # tracking (bumpless transfer and anti-windup), then integrate, then observe
+    for j in range(2):
+        uj = u0 if j == 0 else u1
+        li = ll[j, n]
+        if li != 0.0:
+            xi[j] += (uj - u_lin) / li
+        xi[j] += h * (rr - yr)
+        e = yr
+        for k in range(m):
+            e -= co[j, k] * xh[j, k]
+        # x̂ ← Φo x̂ + Γo u + K e  (in place, via the misc scratch of the next row)
+        for k in range(m):
+            acc_k = gam[j, k] * u_lin + kk[j, k] * e
+            for q in range(m):
+                acc_k += phi[j, k, q] * xh[j, q]
+            xh[2 + j, k] = acc_k
+        for k in range(m):
+            xh[j, k] = xh[2 + j, k]
+    st[S_UD] = ud
+    st[S_V] = v
+    st[S_TICKS] += 1.0
+    return v

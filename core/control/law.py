@@ -1,0 +1,288 @@
+"""The runtime control law: one object per unit, a sample in, a motor voltage out.
+
+:class:`ControlLaw` wraps the compiled tick of :mod:`core.control.kernel` with the
+reference handling (travel limits, the guard band around the dead-zone with "refuse" or
+"two-stage" approach, SPEC §6) and the estimator hook through which an adaptation law
+updates ``b_u``, ``b_l`` and the dead-zone position each tick.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from core.control import kernel as K
+from core.design.lqg import LqgDesign
+
+COMPENSATIONS = {
+    "none": K.COMP_NONE,
+    "hard": K.COMP_HARD,
+    "soft": K.COMP_SOFT,
+    "reference": K.COMP_REFERENCE,
+}
+
+
+class ReferenceError_(ValueError):
+    """A reference the law refuses (outside the travel, or in the guard band)."""
+
+
+@dataclass(frozen=True)
+class DeadZone:
+    """Dead-zone estimates the compensation uses [V, V, deg]."""
+
+    b_u_v: float
+    b_l_v: float
+    dzpos_deg: float
+
+
+@dataclass(frozen=True)
+class LawConfig:
+    """Everything but the region designs.
+
+    Attributes
+    ----------
+    compensation : none | hard | soft | reference
+    soft_band_deg : half-width of the soft compensation's interpolation band
+    soften_samples : samples over which a switch of the hard compensation is ramped
+    overlap_fix : the overlapping-spring fix (thesis §10.3)
+    fix_band_deg : the fix is active within this distance of the dead-zone
+    feedforward : reference feed-forward through the model's steady state
+    disturbance_feedback : subtract the observer's input-disturbance estimate
+    prefilter_tau_s : first-order reference prefilter time constant (0: none)
+    voltage_limit_v : saturation
+    guard_band_deg : references this close to the dead-zone are refused or staged
+    guard_mode : refuse | two-stage
+    travel_deg : allowed reference range
+    switch_hysteresis_deg : region switching hysteresis around the dead-zone position
+    """
+
+    compensation: str = "hard"
+    soft_band_deg: float = 0.5
+    soften_samples: int = 3
+    overlap_fix: bool = False
+    fix_band_deg: float = 2.0
+    feedforward: bool = False
+    disturbance_feedback: bool = False
+    prefilter_tau_s: float = 0.0
+    voltage_limit_v: float = 12.0
+    guard_band_deg: float = 0.5
+    guard_mode: str = "two-stage"
+    travel_deg: tuple[float, float] = (-0.5, 90.0)
+    switch_hysteresis_deg: float = 0.0
+    h_s: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.compensation not in COMPENSATIONS:
+            raise ValueError(
+                f"compensation={self.compensation!r}: use one of {', '.join(COMPENSATIONS)}"
+            )
+        if self.guard_mode not in ("refuse", "two-stage"):
+            raise ValueError(f"guard_mode={self.guard_mode!r}: use 'refuse' or 'two-stage'")
+        if self.voltage_limit_v <= 0:
+            raise ValueError(f"voltage_limit_v must be positive, got {self.voltage_limit_v}")
+
+
+class Estimator(Protocol):
+    """Adaptation hook: sees each tick's data and may return new dead-zone estimates."""
+
+    def update(self, law: ControlLaw, angle_deg: float, voltage_v: float) -> DeadZone | None: ...
+
+
+@dataclass
+class _TwoStage:
+    final_deg: float
+    settled: int = 0
+
+
+def _steady_state(design: LqgDesign) -> tuple[np.ndarray, float]:
+    A, B, C = design.model.A, design.model.B, design.model.C
+    n = A.shape[0]
+    x_per_u = np.linalg.solve(np.eye(n) - A, B).ravel()
+    g0 = float(C.ravel() @ x_per_u)
+    return x_per_u / g0, 1.0 / g0
+
+
+@dataclass
+class ControlLaw:
+    """Gain-scheduled LQG with dead-zone compensation (regions: above, below)."""
+
+    above: LqgDesign
+    below: LqgDesign
+    dead_zone: DeadZone
+    config: LawConfig = field(default_factory=LawConfig)
+    estimator: Estimator | None = None
+
+    def __post_init__(self) -> None:
+        n = self.above.model.A.shape[0]
+        if self.below.model.A.shape[0] != n:
+            raise ValueError("above and below designs must have the same order")
+        m = n + 1
+        self._phi = np.zeros((2, m, m))
+        self._gam = np.zeros((2, m))
+        self._co = np.zeros((2, m))
+        self._kk = np.zeros((2, m))
+        self._ll = np.zeros((2, m))
+        self._nx = np.zeros((2, n))
+        self._nu = np.zeros(2)
+        for j, d in enumerate((self.above, self.below)):
+            A, B, C = d.model.A, d.model.B, d.model.C
+            self._phi[j, :n, :n] = A
+            self._phi[j, :n, n] = B.ravel()
+            self._phi[j, n, n] = 1.0
+            self._gam[j, :n] = B.ravel()
+            self._co[j, :n] = C.ravel()
+            self._kk[j] = np.asarray(d.K).ravel()
+            self._ll[j] = np.asarray(d.L).ravel()
+            self._nx[j], self._nu[j] = _steady_state(d)
+        self._xh = np.zeros((4, m))
+        self._xi = np.zeros(2)
+        self._st = np.zeros(K.N_STATE)
+        c = self.config
+        cfg = np.zeros(K.N_CONFIG)
+        cfg[K.C_H] = c.h_s
+        cfg[K.C_VMAX] = c.voltage_limit_v
+        cfg[K.C_COMP] = COMPENSATIONS[c.compensation]
+        cfg[K.C_SOFT_BAND] = c.soft_band_deg
+        cfg[K.C_SOFTEN_N] = c.soften_samples
+        cfg[K.C_FIX] = 1.0 if c.overlap_fix else 0.0
+        cfg[K.C_FIX_BAND] = c.fix_band_deg
+        cfg[K.C_USE_FF] = 1.0 if c.feedforward else 0.0
+        cfg[K.C_DIST_FB] = 1.0 if c.disturbance_feedback else 0.0
+        cfg[K.C_PREFILTER] = (
+            float(np.exp(-c.h_s / c.prefilter_tau_s)) if c.prefilter_tau_s > 0 else 0.0
+        )
+        cfg[K.C_SWITCH_HYST] = c.switch_hysteresis_deg
+        self._cfg = cfg
+        self._stage: _TwoStage | None = None
+        self._reference = self.dead_zone.dzpos_deg
+        self._commanded = self._reference
+        self.set_dead_zone(self.dead_zone)
+
+    # --- reference handling ----------------------------------------------------------
+    def check_reference(self, reference_deg: float) -> None:
+        """Raise :class:`ReferenceError_` naming the problem if a reference is refused."""
+        lo, hi = self.config.travel_deg
+        r = float(reference_deg)
+        if not (lo <= r <= hi):
+            raise ReferenceError_(f"reference_deg={r} is outside the travel [{lo}, {hi}]°")
+        g = self.config.guard_band_deg
+        dz = self.dead_zone.dzpos_deg
+        if self.config.guard_mode == "refuse" and abs(r - dz) < g:
+            raise ReferenceError_(
+                f"reference_deg={r} lies in the guard band ±{g}° around the dead-zone at {dz:.2f}°"
+            )
+
+    def set_reference(self, reference_deg: float) -> None:
+        """Validate and take a new reference (two-stage approach inside the guard band)."""
+        self.check_reference(reference_deg)
+        r = float(reference_deg)
+        self._commanded = r
+        g = self.config.guard_band_deg
+        dz = self.dead_zone.dzpos_deg
+        if abs(r - dz) < g:
+            side = 1.0 if r >= dz else -1.0
+            self._stage = _TwoStage(final_deg=r)
+            self._reference = dz + side * (g + 0.5)
+        else:
+            self._stage = None
+            self._reference = r
+
+    @property
+    def reference_deg(self) -> float:
+        """The reference the loop is tracking now (a stage target while staging)."""
+        return self._reference
+
+    # --- the tick --------------------------------------------------------------------
+    def reset(self, angle_deg: float) -> None:
+        """Start from rest at ``angle_deg`` (observers and integrators cleared)."""
+        self._xh[:] = 0.0
+        self._xi[:] = 0.0
+        self._st[:] = 0.0
+        dz = self.dead_zone.dzpos_deg
+        above = angle_deg >= dz
+        self._st[K.S_REGION] = 0.0 if above else 1.0
+        edge = self.dead_zone.b_u_v if above else self.dead_zone.b_l_v
+        if self.config.compensation in ("hard", "reference"):
+            self._st[K.S_COMP] = self._st[K.S_COMP_TARGET] = self._st[K.S_COMP_FROM] = edge
+            self._st[K.S_SOFTEN_K] = self.config.soften_samples
+        # observer states at the steady state of the present angle (plant at rest)
+        for j in range(2):
+            n = self._nx.shape[1]
+            self._xh[j, :n] = self._nx[j] * (angle_deg - dz)
+        self._reference = float(angle_deg)
+        self._commanded = float(angle_deg)
+        self._stage = None
+
+    def update(self, angle_deg: float, reference_deg: float | None = None) -> float:
+        """One tick: returns the motor voltage for the next sample."""
+        if reference_deg is not None and reference_deg != self._commanded:
+            self.set_reference(reference_deg)
+        if self._stage is not None:
+            if abs(angle_deg - self._reference) < 0.2:
+                self._stage.settled += 1
+                if self._stage.settled >= 30:
+                    self._reference = self._stage.final_deg
+                    self._stage = None
+            else:
+                self._stage.settled = 0
+        v = K.tick(
+            angle_deg,
+            self._reference,
+            self._cfg,
+            self._phi,
+            self._gam,
+            self._co,
+            self._kk,
+            self._ll,
+            self._nx,
+            self._nu,
+            self._xh,
+            self._xi,
+            self._st,
+        )
+        if self.estimator is not None:
+            new = self.estimator.update(self, angle_deg, v)
+            if new is not None:
+                self.set_dead_zone(new)
+        return v
+
+    # --- estimates and telemetry -----------------------------------------------------
+    def set_dead_zone(self, dz: DeadZone) -> None:
+        """The estimator hook: new dead-zone estimates, used from the next tick."""
+        self.dead_zone = dz
+        self._cfg[K.C_B_U] = dz.b_u_v
+        self._cfg[K.C_B_L] = dz.b_l_v
+        self._cfg[K.C_DZPOS] = dz.dzpos_deg
+
+    @property
+    def region(self) -> str:
+        return "above" if self._st[K.S_REGION] == 0.0 else "below"
+
+    @property
+    def compensation_v(self) -> float:
+        return float(self._st[K.S_COMP])
+
+    @property
+    def linear_voltage_v(self) -> float:
+        return float(self._st[K.S_UD])
+
+    @property
+    def disturbance_estimate_v(self) -> float:
+        """The active observer's input-disturbance state [V]."""
+        j = int(self._st[K.S_REGION])
+        return float(self._xh[j, -1])
+
+    @property
+    def telemetry(self) -> tuple[float, ...]:
+        """(compensated voltage, compensation, region 0/1, b_u, b_l, dzpos)."""
+        dz = self.dead_zone
+        return (
+            float(self._st[K.S_V]),
+            float(self._st[K.S_COMP]),
+            float(self._st[K.S_REGION]),
+            dz.b_u_v,
+            dz.b_l_v,
+            dz.dzpos_deg,
+        )
