@@ -115,6 +115,7 @@ class TelemetrySegment:
         self.header_mv = buf[:h_end].cast("q")
         self.hist_mv = buf[h_end:hist_end].cast("q")
         self.ring_buf = buf[hist_end : hist_end + self.capacity * RECORD_DTYPE.itemsize]
+        self.ring_q = self.ring_buf.cast("q")  # the ring as int64 words (seq stores)
 
     @classmethod
     def create(cls, capacity: int) -> TelemetrySegment:
@@ -141,7 +142,7 @@ class TelemetrySegment:
 
     def close(self) -> None:
         """Drop the views and close the mapping; the owner also unlinks it."""
-        for attr in ("header_mv", "hist_mv", "ring_buf"):
+        for attr in ("header_mv", "hist_mv", "ring_q", "ring_buf"):
             mv = self.__dict__.pop(attr, None)
             if mv is not None:
                 mv.release()

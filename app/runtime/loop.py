@@ -132,6 +132,9 @@ class UnitLoop:
         self._cap = segment.capacity
         self._size = L.RECORD_DTYPE.itemsize
         self._pack = L.RECORD_STRUCT.pack_into
+        self._words = self._size // 8
+        self._ring_q = segment.ring_q
+        self._exp_q = memoryview(bytearray(8)).cast("q")
         self.seq = int(self._hdr[L.H_HEAD])  # continue across worker restarts
         self.tick_index = 0
         self.mode = Mode.OFF
@@ -223,7 +226,7 @@ class UnitLoop:
             cmd_v = applied = 0.0
         self._hdr[L.H_DRIVER_FAULTS] = dfaults
         record = (
-            self.seq,
+            -1,  # the slot's seq is stored last (per-slot seqlock, see reader)
             self.tick_index,
             t_s,
             ref,
@@ -241,15 +244,22 @@ class UnitLoop:
             self.faults,
             int(self.mode),
         )
+        published = -1
         self._dec_count += 1
         if self._dec_count >= self.decimation:
             self._dec_count = 0
-            self._pack(self._ring, (self.seq % self._cap) * self._size, *record)
-            self.seq += 1
+            published = self.seq
+            slot = published % self._cap
+            self._ring_q[slot * self._words] = -1  # invalid while being written
+            self._pack(self._ring, slot * self._size, *record)
+            self._ring_q[slot * self._words] = published
+            self.seq = published + 1
             self._hdr[L.H_HEAD] = self.seq
         if self.mode == Mode.EXPERIMENT:
-            self._pack(self._exp_buf, self._exp_k * self._size, *record)
-            self._exp_k += 1
+            k = self._exp_k
+            self._pack(self._exp_buf, k * self._size, *record)
+            self._exp_q[k * self._words] = published
+            self._exp_k = k + 1
             if self._exp_k >= self._exp_n:
                 self._finish_experiment(None)
         try:
@@ -291,6 +301,7 @@ class UnitLoop:
         prev = self._exp_prev
         self._exp_rid = self._exp_fn = self._exp_call = None
         self._exp_buf = bytearray()
+        self._exp_q = memoryview(bytearray(8)).cast("q")
         if error is not None:
             return
         if prev == Mode.OFF:
@@ -319,6 +330,7 @@ class UnitLoop:
         self._exp_k = 0
         self._exp_n = n
         self._exp_buf = bytearray(n * self._size)
+        self._exp_q = memoryview(self._exp_buf).cast("q")
         self._exp_rid = rid
         self._exp_prev = self.mode
         if target == "reference" and self.mode != Mode.CLOSED_LOOP:

@@ -116,11 +116,14 @@ class TelemetryReader:
             recs = seg.ring[i0:i1].copy()
         else:
             recs = np.concatenate((seg.ring[i0:], seg.ring[:i1]))
-        # the writer starts overwriting slot of record n once head reaches n + cap
-        head_after = int(seg.header[L.H_HEAD])
-        first_valid = max(start, head_after - cap + 1)
+        # per-slot seqlock: the writer sets a slot's seq to -1, writes the record, then
+        # stores its seq; a slot that changed while it was copied shows a different seq
+        if i0 < i1:
+            seq_again = seg.ring["seq"][i0:i1].copy()
+        else:
+            seq_again = np.concatenate((seg.ring["seq"][i0:], seg.ring["seq"][:i1]))
         expected = np.arange(start, stop, dtype=np.int64)
-        ok = (expected >= first_valid) & (recs["seq"] == expected)
+        ok = (recs["seq"] == expected) & (seq_again == expected)
         if not ok.all():
             # keep the valid tail (overwrites only ever hit the oldest records)
             keep_from = int(np.nonzero(~ok)[0].max()) + 1

@@ -43,7 +43,7 @@ def test_open_loop_voltage_matches_the_driver_run_directly(runtime: UnitRuntime)
         if abs(v) <= 12.0:
             runtime.set_voltage(v)
             runtime.run_ticks(n)
-    with pytest.raises(RuntimeCommandError, match="voltage_v=13.0"):
+    with pytest.raises(RuntimeCommandError, match=r"voltage_v=13\.0"):
         runtime.set_voltage(13.0)
     recs, nxt, gaps = runtime.reader().read_since(0)
     expected = _direct(plan[:3], seed=3)
