@@ -7,11 +7,15 @@ angle, ``write()`` the next command, ``step()`` — so the record pairs the comm
 
 1. rest with the motor at 0 V: limp-home position;
 2. up-and-down sweep through the dead-zone: edges, hysteresis, branch gains;
-3. slow triangle waves above and below: break-away and stop voltages;
-4. voltage steps at an operating point above and below: rise time and static gain;
+3. voltage steps at an operating point above and below: rise time, static gain and the
+   time constant (the plate's lag behind a slow ramp);
+4. slow triangle waves above and below: break-away and stop voltages (the one below
+   spans from where the sweep passed ``friction_floor_deg`` to just below ``b_l``, so
+   the plate never rests on the lower stop);
 5. per side, a band-limited PRBS (biased off the dead-zone) for an ARMAX(10,10,10)
-   model reduced to third order by balanced truncation, validated on the second half of
-   the record, and a sine set for FRA.
+   model (its modes above ``modal_cutoff_rad_s`` dropped first) reduced to third order
+   by balanced truncation, validated on the second half of the record, and a sine set
+   for FRA.
 
 Friction distorts small-signal experiments (the plate sticks; thesis §4.5, §4.7): with
 the thesis' amplitudes the simulated plate below the dead-zone barely moves. So the PRBS
@@ -55,6 +59,7 @@ from core.identification import (
     frequency_deviation,
     from_polynomial,
     limp_home_from_rest,
+    modal_split,
     notch,
     ramp,
     residual_tests,
@@ -85,6 +90,8 @@ class IdentificationPlan:
     friction_offset_below_v: float = 0.7
     friction_amplitude_above_v: float = 0.12
     friction_amplitude_below_v: float = 0.55
+    friction_floor_deg: float = 4.0  # lowest angle of the triangle below
+    friction_margin_below_v: float = 0.15  # highest voltage of it: this far below b_l
     friction_period_s: float = 20.0
     friction_periods: int = 2
     step_offset_above_v: float = 0.15  # step start beyond the edge
@@ -94,15 +101,16 @@ class IdentificationPlan:
     step_hold_s: float = 0.8
     prbs_offset_above_v: float = 0.12  # PRBS bias beyond the edge
     prbs_offset_below_v: float = 0.45
-    prbs_amplitude_above_v: float = 0.1  # thesis §4.8
+    prbs_amplitude_above_v: float = 0.15  # thesis §4.8: 0.1 (without vibration)
     prbs_amplitude_below_v: float = 0.3
     prbs_bandwidth_rad_s: float = 400.0
     prbs_samples: int = 20000
     fra_omegas_rad_s: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0, 80.0, 130.0, 200.0, 300.0)
-    vibration_above_v: float = 2.0  # plate vibration (motor-voltage equivalent)
+    vibration_above_v: float = 3.0  # plate vibration (motor-voltage equivalent)
     vibration_below_v: float = 6.0
     vibration_hz: float = 150.0
     model_order: int = 10
+    modal_cutoff_rad_s: float = 600.0  # modes above this are dropped before reduction
     reduced_order: int = 3
     compare_lo_rad_s: float = 5.0
     compare_hi_rad_s: float = 300.0
@@ -206,7 +214,13 @@ def _identify_side(
     y0, u0 = float(np.mean(parts.y_est)), float(np.mean(parts.u_est))
     n = plan.model_order
     full = armax(parts.y_est - y0, parts.u_est - u0, n, n, n, 1, H_S)
-    reduction = balanced_truncation(from_polynomial(full), plan.reduced_order)
+    # out-of-band, lightly damped modes (vibration harmonics in the shared denominator)
+    # go before the balanced truncation
+    split_modes = modal_split(from_polynomial(full), plan.modal_cutoff_rad_s)
+    base = (
+        split_modes.slow if split_modes.slow.order >= plan.reduced_order else from_polynomial(full)
+    )
+    reduction = balanced_truncation(base, plan.reduced_order)
     fit = simulation_fit(reduction.model, parts.y_val - y0, parts.u_val - u0)
     res = residual_tests(full.residuals(parts.y_val - y0, parts.u_val - u0), parts.u_val - u0)
     sines = SineSet(plan.fra_omegas_rad_s, amp, bias, settle_s=0.3, min_measure_s=0.6, h_s=H_S)
@@ -267,19 +281,6 @@ def identify(
     )
     dz = analyse_dead_zone(sweep.voltage_v, sweep.angle_deg, theta0)
 
-    say("triangle waves: friction")
-    frictions = {}
-    for side, edge, off, amp in (
-        ("above", dz.b_u_v, plan.friction_offset_above_v, plan.friction_amplitude_above_v),
-        ("below", dz.b_l_v, -plan.friction_offset_below_v, plan.friction_amplitude_below_v),
-    ):
-        centre = edge + off
-        session.move_to(centre, hold_s=1.0)
-        rec = session.play(
-            triangle(centre, amp, plan.friction_period_s, plan.friction_periods, H_S)
-        )
-        frictions[side] = analyse_friction(rec.voltage_v, rec.angle_deg)
-
     say("steps: transient response")
     transients = []
     for edge, off, size in (
@@ -290,6 +291,36 @@ def identify(
         session.move_to(start, hold_s=1.0)
         rec = session.play(steps([start, start + size], [0.4, plan.step_hold_s], H_S))
         transients.append(analyse_step(rec.voltage_v, rec.angle_deg, H_S))
+
+    say("triangle waves: friction")
+    frictions = {}
+    # below, keep the plate off the lower stop: the lowest voltage is where the sweep's
+    # falling branch passed friction_floor_deg
+    falling = np.arange(sweep.voltage_v.size) > int(np.argmax(sweep.voltage_v))
+    low_hits = np.flatnonzero(falling & (sweep.angle_deg < plan.friction_floor_deg))
+    u_low = (
+        float(sweep.voltage_v[low_hits[0]])
+        if low_hits.size
+        else dz.b_l_v - plan.friction_offset_below_v - plan.friction_amplitude_below_v
+    )
+    u_low = max(u_low, dz.b_l_v - plan.friction_offset_below_v - plan.friction_amplitude_below_v)
+    u_high = dz.b_l_v - plan.friction_margin_below_v
+    windows = {
+        "above": (
+            dz.b_u_v + plan.friction_offset_above_v,
+            plan.friction_amplitude_above_v,
+            transients[0],
+        ),
+        "below": (0.5 * (u_low + u_high), 0.5 * (u_high - u_low), transients[1]),
+    }
+    for side, (centre, amp, step) in windows.items():
+        session.move_to(centre, hold_s=1.0)
+        rec = session.play(
+            triangle(centre, amp, plan.friction_period_s, plan.friction_periods, H_S)
+        )
+        frictions[side] = analyse_friction(
+            rec.voltage_v, rec.angle_deg, lag_s=step.time_constant_s, h_s=H_S
+        )
 
     models = {}
     for side in sides:
@@ -362,7 +393,8 @@ def result_to_dict(
     for side, m in result.models.items():
         entry: dict[str, Any] = {
             "model": _ss_dict(m.reduction.model),
-            "order_full": m.reduction.order_full,
+            "order_full": int(m.full.A.size - 1),
+            "order_in_band": m.reduction.order_full,
             "hankel_singular_values": m.reduction.hankel_singular_values.tolist(),
             "operating_angle_deg": m.operating_angle_deg,
             "operating_voltage_v": m.operating_voltage_v,

@@ -40,11 +40,13 @@ from core.identification.signals import (
 )
 from core.identification.statespace import (
     DiscreteStateSpace,
+    ModalSplit,
     ReductionResult,
     UnstableModelError,
     balanced_truncation,
     from_polynomial,
     hankel_singular_values,
+    modal_split,
     realize,
 )
 from core.identification.transient import StepResponse, analyse_step
@@ -71,6 +73,7 @@ __all__ = [
     "FrequencyDeviation",
     "FrequencyResponse",
     "FrictionResult",
+    "ModalSplit",
     "ModelOrderError",
     "OrderComparison",
     "Orders",
@@ -102,6 +105,7 @@ __all__ = [
     "from_polynomial",
     "hankel_singular_values",
     "limp_home_from_rest",
+    "modal_split",
     "notch",
     "nrmse_fit",
     "order_comparison",

@@ -265,6 +265,8 @@ def analyse_friction(
     voltage_v: ArrayLike,
     angle_deg: ArrayLike,
     move_threshold_deg: float = 0.15,
+    lag_s: float = 0.0,
+    h_s: float = 1e-3,
 ) -> FrictionResult:
     """Break-away and stop voltages from a slow triangle wave (method in the module doc).
 
@@ -276,6 +278,13 @@ def analyse_friction(
     move_threshold_deg : float
         The plate counts as moving once it has left its angle at the reversal by this
         much in the new direction (a few times the sensor noise) [deg].
+    lag_s : float
+        The plate's lag behind a slow ramp (for a first-order response, its time
+        constant; e.g. ``StepResponse.time_constant_s``) [s]. While the command ramps at
+        rate r the plate follows ``u(t − lag)``, which widens the branch gap by
+        ``2·r·lag`` and delays the start after a reversal by ``r·lag``; both are removed.
+    h_s : float
+        Sample period [s].
 
     Notes
     -----
@@ -287,6 +296,8 @@ def analyse_friction(
     u, theta = _pair(voltage_v, angle_deg, ("voltage_v", "angle_deg"))
     if not move_threshold_deg > 0:
         raise ValueError(f"move_threshold_deg must be positive, got {move_threshold_deg}")
+    if not lag_s >= 0:
+        raise ValueError(f"lag_s must be >= 0, got {lag_s}")
     du = np.diff(u)
     direction = np.sign(du)
     # carry the last direction across flat samples
@@ -315,10 +326,11 @@ def analyse_friction(
                 f"(starting at {seg_u[0]:.3f} V): increase the amplitude"
             )
         k = int(moved[0])
+        lag_v = abs(float(seg_u[-1] - seg_u[0])) / (max(b - a, 1) * h_s) * lag_s
         if s > 0:
-            changes.append((s, float(abs(seg_u[k] - seg_u[0]))))
+            changes.append((s, max(float(abs(seg_u[k] - seg_u[0])) - lag_v, 0.0)))
         for tt, uu in zip(seg_t[k:], seg_u[k:], strict=True):
-            moving_rows.append((tt, uu, sign))
+            moving_rows.append((tt, uu - sign * lag_v, sign))
     rows = np.array(moving_rows)
     up = rows[:, 2] > 0
     if np.count_nonzero(up) < 3 or np.count_nonzero(~up) < 3:

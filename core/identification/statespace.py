@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import eigh, solve_discrete_lyapunov, svd
+from scipy.linalg import eigh, schur, solve_discrete_lyapunov, solve_sylvester, svd
 from scipy.signal import BadCoefficients, dlsim, tf2ss
 
 from core.identification.pem import PolynomialModel
@@ -221,3 +221,50 @@ def from_polynomial(model: PolynomialModel) -> DiscreteStateSpace:
     """State-space realisation (observable form) of a polynomial model's ``G = q^{-nk} B/(A F)``."""
     num, den = model.io_transfer()
     return realize(num, den, model.h_s)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ModalSplit:
+    """A model split into the modes inside a frequency range and those above it.
+
+    ``G = slow + fast``; both parts share the model's D in ``slow`` (``fast.D`` is 0).
+    """
+
+    slow: DiscreteStateSpace
+    fast: DiscreteStateSpace | None
+    omega_max_rad_s: float
+
+
+def modal_split(ss: DiscreteStateSpace, omega_max_rad_s: float) -> ModalSplit:
+    """Separate the modes whose frequency ``|arg p| / h`` exceeds ``omega_max_rad_s``.
+
+    Real Schur form ordered with the slow modes first, then block-diagonalised with a
+    Sylvester equation, so ``slow + fast`` equals the model exactly. Used to drop
+    out-of-band, lightly damped modes (e.g. vibration harmonics that an ARMAX model's
+    shared denominator picked up from the noise) before balanced truncation, where their
+    near-unit-circle poles would otherwise earn large Hankel singular values.
+    """
+    if not omega_max_rad_s > 0:
+        raise ValueError(f"omega_max_rad_s must be positive, got {omega_max_rad_s}")
+    limit = omega_max_rad_s * ss.h_s
+
+    def is_slow(re: float, im: float) -> bool:
+        return bool(abs(np.arctan2(im, re)) <= limit)
+
+    T, Z, k = schur(ss.A, output="real", sort=is_slow)
+    n = ss.order
+    if k == n:
+        return ModalSplit(ss, None, float(omega_max_rad_s))
+    if k == 0:
+        raise ValueError(f"every mode of the model lies above {omega_max_rad_s} rad/s")
+    T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
+    X = solve_sylvester(T11, -T22, -T12)
+    S = np.eye(n)
+    S[:k, k:] = X
+    Si = np.eye(n)
+    Si[:k, k:] = -X
+    Bw = Si @ Z.T @ ss.B
+    Cw = ss.C @ Z @ S
+    slow = DiscreteStateSpace(T11.copy(), Bw[:k], Cw[:, :k], ss.D.copy(), ss.h_s)
+    fast = DiscreteStateSpace(T22.copy(), Bw[k:], Cw[:, k:], np.zeros_like(ss.D), ss.h_s)
+    return ModalSplit(slow, fast, float(omega_max_rad_s))

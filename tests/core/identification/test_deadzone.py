@@ -75,3 +75,18 @@ def test_friction_without_motion_is_refused():
     u = triangle(1.5, 0.1, period_s=2.0, n_periods=2).array()  # swing below 2·f_s
     with pytest.raises(ExperimentDataError, match="did not move"):
         analyse_friction(u, plate.run(u))
+
+
+def test_friction_lag_correction_removes_a_ramp_lag():
+    # the plate follows the command delayed by 0.2 s: without the correction the gap
+    # widens by 2·rate·lag
+    plate = QuasiStaticPlate(k_u=95.0, k_l=95.0, f_s=0.046, f_k=0.034)
+    u = triangle(1.4, 0.12, period_s=8.0, n_periods=3).array()
+    lag = 200
+    theta = plate.run(np.r_[np.full(lag, u[0]), u[:-lag]], noise_deg=0.02, seed=4)
+    rate = 4 * 0.12 / 8.0
+    plain = analyse_friction(u, theta)
+    assert plain.stop_v == pytest.approx(0.034 + rate * 0.2, rel=0.05)
+    r = analyse_friction(u, theta, lag_s=0.2)
+    assert r.stop_v == pytest.approx(0.034, rel=0.05)
+    assert r.breakaway_v == pytest.approx(0.046, rel=0.08)

@@ -102,3 +102,21 @@ def test_unstable_and_bad_orders_are_refused():
     num, den = twelfth_order()
     with pytest.raises(ValueError, match="order"):
         balanced_truncation(realize(num, den, H), 13)
+
+
+def test_modal_split_is_exact_and_separates_fast_modes():
+    from core.identification.statespace import modal_split
+
+    slow_den = poly([0.717, *pair(0.988, 0.12)])
+    fast_den = poly(pair(0.999, 2.0))  # a lightly damped mode at 2000 rad/s
+    num = np.convolve(
+        [0.0, 0.002, 0.001, -0.0005], poly([0.998 * np.exp(2.0j), 0.998 * np.exp(-2.0j)])
+    )
+    ss = realize(num, np.convolve(slow_den, fast_den), H)
+    sp = modal_split(ss, 600.0)
+    assert sp.slow.order == 3 and sp.fast is not None and sp.fast.order == 2
+    total = sp.slow.frequency_response(W) + sp.fast.frequency_response(W)
+    g = ss.frequency_response(W)
+    assert np.max(np.abs(total - g)) < 1e-8 * np.max(np.abs(g))
+    assert np.allclose(np.sort(np.abs(sp.slow.poles())), np.sort(np.abs(np.roots(slow_den))))
+    assert modal_split(realize(num[:4], slow_den, H), 600.0).fast is None
