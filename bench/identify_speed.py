@@ -9,6 +9,8 @@ run,
   * an ARX(10,10) linear least-squares fit (the floor: one regression),
   * one prediction-error evaluation with the lfilter residual against a naive
     per-sample Python loop,
+  * the whole ``throttlelab identify --side both`` run on the nominal simulated unit
+    (lockstep, per-sample driver calls) with the simulated experiment time beside it,
 and the ratios. Run: .venv/bin/python bench/identify_speed.py
 """
 
@@ -110,6 +112,17 @@ def main() -> None:
     print(f"  per-sample Python loop:            {t_loop * 1e3:8.3f} ms")
     print(f"  ratio loop / vectorised:           {t_loop / t_res:8.1f} x")
     print(f"target: ARMAX fit under 2 s -> {'met' if t_armax < 2.0 else 'NOT met'}")
+
+    from app.identification_runner import identify
+    from hardware.simulated import SimulatedThrottle
+
+    t0 = time.perf_counter()
+    result = identify(SimulatedThrottle("nominal", seed=0), ("above", "below"), seed=0)
+    wall = time.perf_counter() - t0
+    print("identify --side both, nominal unit (lockstep)")
+    print(f"  simulated experiment time:         {result.experiment_time_s:8.1f} s")
+    print(f"  wall time:                         {wall:8.1f} s")
+    print(f"  faster than real time by:          {result.experiment_time_s / wall:8.1f} x")
 
 
 if __name__ == "__main__":
