@@ -9,6 +9,7 @@ the environment.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -35,6 +36,7 @@ class Settings(BaseSettings):
     login_max_failures: int = Field(default=5, ge=1)
     login_window_s: float = Field(default=60.0, gt=0)
     frontend_dir: Path = REPO_FRONTEND_DIST
+    runtime_pacing: Literal["realtime", "lockstep"] = "realtime"
 
     def resolved_database_url(self) -> str:
         """The database URL: ``database_url`` if set, else the SQLite file in ``data_dir``."""

@@ -20,7 +20,7 @@ from fastapi.staticfiles import StaticFiles
 from app import security
 from app.api import errors
 from app.api.middleware import RequestMetrics
-from app.api.routes import auth, parameter_sets, runs, service, units, users
+from app.api.routes import auth, live, parameter_sets, runs, service, units, users
 from app.config import Settings
 from app.services import bootstrap
 from app.services import units as unit_services
@@ -70,8 +70,11 @@ def create_app(settings: Settings | None = None, *, store: Store | None = None) 
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
-        yield
-        ctx.store.dispose()
+        try:
+            yield
+        finally:
+            ctx.live.close_all()
+            ctx.store.dispose()
 
     app = FastAPI(
         title="ThrottleLab",
@@ -81,7 +84,7 @@ def create_app(settings: Settings | None = None, *, store: Store | None = None) 
     )
     app.state.ctx = ctx
     errors.install(app)
-    for module in (auth, users, units, parameter_sets, runs, service):
+    for module in (auth, users, units, live, parameter_sets, runs, service):
         _docstrings_as_summaries(module.router)
         app.include_router(module.router)
     app.add_middleware(RequestMetrics, metrics=ctx.metrics)

@@ -224,3 +224,45 @@ class HealthOut(BaseModel):
 class ErrorOut(BaseModel):
     detail: str
     field: str | None = None
+
+
+# --- runtime (connected units) ----------------------------------------------------------
+class ModeIn(Body):
+    mode: Literal["off", "voltage", "closed_loop"]
+
+
+class StepIn(Body):
+    angle_deg: float = Field(ge=-0.5, le=90.0, description="reference plate angle [deg]")
+
+
+class VoltageIn(Body):
+    voltage_v: float = Field(ge=-12.0, le=12.0, description="open-loop motor voltage [V]")
+
+
+class LoopHealthOut(BaseModel):
+    pacing: str
+    period_s: float
+    ticks: int
+    lateness_p50_s: float | None
+    lateness_p99_s: float | None
+    lateness_max_s: float
+    overruns: int
+    longest_overrun_run: int
+    compute_max_s: float
+    granted: list[str]
+    watchdog_trips: int
+
+
+class UnitStatusOut(BaseModel):
+    unit_id: int
+    connected: bool
+    alive: bool
+    pid: int | None
+    mode: str | None = None
+    faults: list[str] = Field(default_factory=list)
+    fault_message: str | None = None
+    reference_deg: float | None = None
+    voltage_v: float | None = None
+    has_law: bool = False
+    crash: str | None = None
+    health: LoopHealthOut | None = None

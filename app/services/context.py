@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from app.config import Settings
 from app.services.limiter import LoginLimiter
 from app.services.metrics import Metrics
+from app.services.runtime import RuntimeManager
 from app.store import Store
 
 
@@ -19,4 +20,15 @@ class AppContext:
     jwt_secret: str
     limiter: LoginLimiter
     metrics: Metrics = field(default_factory=Metrics)
+    runtimes: RuntimeManager | None = None
     demo_credentials: list[tuple[str, str, str]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.runtimes is None:
+            self.runtimes = RuntimeManager(self.store, self.settings.runtime_pacing)
+
+    @property
+    def live(self) -> RuntimeManager:
+        """The connected units' workers."""
+        assert self.runtimes is not None
+        return self.runtimes

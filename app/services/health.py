@@ -73,4 +73,5 @@ def metrics_text(ctx: AppContext) -> str:
         extra = _store_gauges(ctx)
     except SQLAlchemyError as exc:
         log.warning("metrics: store gauges unavailable: %s", exc)
+    extra += ctx.live.gauges()
     return ctx.metrics.render(extra)

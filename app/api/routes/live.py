@@ -1,0 +1,107 @@
+"""Connected units: connect/disconnect the runtime worker, live commands, telemetry stream."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Annotated
+
+from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
+from starlette.concurrency import run_in_threadpool
+
+from app.api import schemas
+from app.api.deps import Ctx, CurrentActor
+from app.api.routes import Id
+from app.services import accounts
+from app.services import units as unit_services
+from app.store import StoreError
+
+router = APIRouter(tags=["live"])
+
+#: How often the WebSocket sends a batch [s] (a batch holds every sample since the last).
+BATCH_PERIOD_S = 0.05
+WS_UNAUTHORIZED = 4401
+WS_NOT_CONNECTED = 4409
+
+
+@router.post("/api/units/{unit_id}/connect", response_model=schemas.UnitStatusOut)
+def connect(ctx: Ctx, actor: CurrentActor, unit_id: Id) -> schemas.UnitStatusOut:
+    """Start the unit's real-time worker (motor off until a mode is chosen)."""
+    return ctx.live.connect(unit_id)
+
+
+@router.post("/api/units/{unit_id}/disconnect", response_model=schemas.UnitStatusOut)
+def disconnect(ctx: Ctx, actor: CurrentActor, unit_id: Id) -> schemas.UnitStatusOut:
+    """Stop the unit's worker (motor off first)."""
+    return ctx.live.disconnect(unit_id)
+
+
+@router.get("/api/units/{unit_id}/status", response_model=schemas.UnitStatusOut)
+def unit_status(ctx: Ctx, actor: CurrentActor, unit_id: Id) -> schemas.UnitStatusOut:
+    """The unit's loop mode, latched faults and loop health (connected or not)."""
+    unit_services.get(ctx, unit_id)
+    return ctx.live.status(unit_id)
+
+
+@router.post("/api/units/{unit_id}/mode", response_model=schemas.UnitStatusOut)
+def set_mode(
+    ctx: Ctx, actor: CurrentActor, unit_id: Id, body: schemas.ModeIn
+) -> schemas.UnitStatusOut:
+    """Switch the loop: off (motor off), voltage (open loop) or closed_loop."""
+    return ctx.live.set_mode(unit_id, body.mode)
+
+
+@router.post("/api/units/{unit_id}/step", response_model=schemas.UnitStatusOut)
+def step(ctx: Ctx, actor: CurrentActor, unit_id: Id, body: schemas.StepIn) -> schemas.UnitStatusOut:
+    """Step the closed loop to an angle (enters closed loop if needed)."""
+    return ctx.live.step(unit_id, body.angle_deg)
+
+
+@router.post("/api/units/{unit_id}/voltage", response_model=schemas.UnitStatusOut)
+def set_voltage(
+    ctx: Ctx, actor: CurrentActor, unit_id: Id, body: schemas.VoltageIn
+) -> schemas.UnitStatusOut:
+    """Apply an open-loop voltage (enters voltage mode if needed)."""
+    return ctx.live.set_voltage(unit_id, body.voltage_v)
+
+
+@router.post("/api/units/{unit_id}/reset-fault", response_model=schemas.UnitStatusOut)
+def reset_fault(ctx: Ctx, actor: CurrentActor, unit_id: Id) -> schemas.UnitStatusOut:
+    """Clear a latched fault (the motor stays off until a mode is chosen)."""
+    return ctx.live.reset_fault(unit_id)
+
+
+@router.websocket("/ws/units/{unit_id}/telemetry")
+async def telemetry(
+    websocket: WebSocket,
+    unit_id: int,
+    decimation: Annotated[int, Query(ge=1, le=1000)] = 1,
+    token: Annotated[str | None, Query(description="bearer token (browsers)")] = None,
+) -> None:
+    """Stream batches of 1 kHz samples with sequence numbers (a jump in seq is a gap)."""
+    ctx = websocket.app.state.ctx
+    header = websocket.headers.get("authorization", "")
+    bearer = token or (header[7:] if header.lower().startswith("bearer ") else "")
+    try:
+        await run_in_threadpool(accounts.actor_for, ctx, bearer)
+    except StoreError as exc:
+        await websocket.close(WS_UNAUTHORIZED, f"not authenticated: {exc}")
+        return
+    try:
+        batch = await run_in_threadpool(ctx.live.telemetry, unit_id, None, decimation)
+    except StoreError as exc:
+        await websocket.close(WS_NOT_CONNECTED, str(exc)[:120])
+        return
+    await websocket.accept()
+    try:
+        while True:
+            await websocket.send_json({"type": "telemetry", "unit_id": unit_id, **batch})
+            await asyncio.sleep(BATCH_PERIOD_S)
+            try:
+                batch = await run_in_threadpool(
+                    ctx.live.telemetry, unit_id, batch["next_seq"], decimation
+                )
+            except StoreError as exc:
+                await websocket.close(WS_NOT_CONNECTED, str(exc)[:120])
+                return
+    except WebSocketDisconnect:
+        return

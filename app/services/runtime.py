@@ -1,0 +1,274 @@
+"""Connected units: one :class:`~app.runtime.UnitRuntime` worker per unit, supervised here.
+
+``connect`` builds the worker's configuration from the unit's row (simulated address or
+CAN bus settings) with the ``thesis`` control law for closed loop; ``disconnect`` stops
+it (motor off). Live commands map the runtime's refusals to 409 answers. Telemetry
+batches are read from the shared-memory ring for the WebSocket, decimated per client by
+sequence number, so a client sees gaps as jumps in ``seq``.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import logging
+import math
+import threading
+from typing import Any
+
+from app.api import schemas
+from app.runtime import (
+    DriverSpec,
+    LawSpec,
+    RuntimeCommandError,
+    RuntimeConfig,
+    RuntimeFault,
+    UnitRuntime,
+    WorkerDiedError,
+)
+from app.services.metrics import Gauge
+from app.store import Conflict, Store, StoreError, units
+from app.store.models import Unit
+
+log = logging.getLogger(__name__)
+LAW_FACTORY = "app.services.laws:unit_law"
+COMMAND_TIMEOUT_S = 10.0
+
+
+class NotConnected(Conflict):
+    """The unit has no running worker."""
+
+
+class RuntimeUnavailable(StoreError):
+    """The worker could not start, or did not answer in time."""
+
+    http_status = 503
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def runtime_config(unit: Unit, pacing: str) -> RuntimeConfig:
+    """The worker configuration for a registered unit."""
+    settings = dict(unit.connection_settings)
+    if unit.connection_kind in ("simulated", "simulated-can"):
+        address = settings.pop("address", "nominal")
+        driver = DriverSpec(unit.connection_kind, {"unit": address, **settings})
+        law_args: dict[str, Any] = {"address": address}
+        if "temperature_c" in settings:
+            law_args["temperature_c"] = settings["temperature_c"]
+    else:
+        driver = DriverSpec("can", settings)
+        law_args = {}
+    return RuntimeConfig(
+        driver=driver,
+        law=LawSpec(LAW_FACTORY, law_args),
+        pacing=pacing,  # type: ignore[arg-type]
+    )
+
+
+class RuntimeManager:
+    """The app's running unit workers, by unit id (thread-safe)."""
+
+    def __init__(self, store: Store, pacing: str = "realtime") -> None:
+        self.store = store
+        self.pacing = pacing
+        self._runtimes: dict[int, UnitRuntime] = {}
+        self._lock = threading.Lock()
+        self._starting: set[int] = set()
+
+    # --- life cycle -----------------------------------------------------------------
+    def connect(self, unit_id: int) -> schemas.UnitStatusOut:
+        """Start (or restart a crashed) worker for the unit; 409 if it already runs."""
+        with self.store.session() as session:
+            config = runtime_config(units.get_unit(session, unit_id), self.pacing)
+        with self._lock:
+            existing = self._runtimes.get(unit_id)
+            if unit_id in self._starting or (existing is not None and existing.is_alive()):
+                raise Conflict(f"unit {unit_id} is already connected")
+            self._starting.add(unit_id)
+        try:
+            if existing is not None:
+                existing.close()
+            runtime = UnitRuntime(config, name=f"unit-{unit_id}")
+            try:
+                runtime.start()
+            except Exception as exc:  # RuntimeStartError, or the OS refusing a process
+                log.exception("unit %s: runtime worker did not start", unit_id)
+                runtime.close()
+                raise RuntimeUnavailable(f"unit {unit_id}: worker did not start: {exc}") from None
+            with self._lock:
+                self._runtimes[unit_id] = runtime
+        finally:
+            with self._lock:
+                self._starting.discard(unit_id)
+        return self.status(unit_id)
+
+    def disconnect(self, unit_id: int) -> schemas.UnitStatusOut:
+        """Stop the unit's worker (motor off) and free its shared memory."""
+        with self._lock:
+            runtime = self._runtimes.pop(unit_id, None)
+        if runtime is None:
+            raise NotConnected(f"unit {unit_id} is not connected")
+        runtime.close()
+        return schemas.UnitStatusOut(unit_id=unit_id, connected=False, alive=False, pid=None)
+
+    def close_all(self) -> None:
+        """Stop every worker (app shutdown)."""
+        with self._lock:
+            runtimes = list(self._runtimes.values())
+            self._runtimes.clear()
+        for runtime in runtimes:
+            try:
+                runtime.close()
+            except Exception:
+                log.exception("stopping %s failed", runtime.name)
+
+    def _get(self, unit_id: int) -> UnitRuntime:
+        with self._lock:
+            runtime = self._runtimes.get(unit_id)
+        if runtime is None:
+            raise NotConnected(
+                f"unit {unit_id} is not connected; POST /api/units/{unit_id}/connect first"
+            )
+        return runtime
+
+    # --- commands -------------------------------------------------------------------
+    def _request(self, unit_id: int, name: str, **args: Any) -> Any:
+        runtime = self._get(unit_id)
+        try:
+            return runtime.request(name, timeout_s=COMMAND_TIMEOUT_S, **args)
+        except RuntimeCommandError as exc:
+            raise Conflict(f"unit {unit_id}: {exc}") from None
+        except WorkerDiedError as exc:
+            raise Conflict(f"unit {unit_id}: {exc}; connect again to restart it") from None
+        except concurrent.futures.TimeoutError:
+            raise RuntimeUnavailable(f"unit {unit_id}: worker did not answer {name!r}") from None
+
+    def set_mode(self, unit_id: int, mode: str) -> schemas.UnitStatusOut:
+        """Switch the loop's mode (off, voltage, closed_loop)."""
+        self._request(unit_id, "set_mode", mode=mode)
+        return self.status(unit_id)
+
+    def step(self, unit_id: int, angle_deg: float) -> schemas.UnitStatusOut:
+        """Set the reference angle, entering closed loop if the loop is not in it."""
+        self._request(unit_id, "set_reference", reference_deg=angle_deg)
+        if self._request(unit_id, "status")["mode"] != "closed_loop":
+            self._request(unit_id, "set_mode", mode="closed_loop")
+        return self.status(unit_id)
+
+    def set_voltage(self, unit_id: int, voltage_v: float) -> schemas.UnitStatusOut:
+        """Set the open-loop voltage, entering voltage mode if the loop is not in it."""
+        self._request(unit_id, "set_voltage", voltage_v=voltage_v)
+        if self._request(unit_id, "status")["mode"] != "voltage":
+            self._request(unit_id, "set_mode", mode="voltage")
+        return self.status(unit_id)
+
+    def reset_fault(self, unit_id: int) -> schemas.UnitStatusOut:
+        """Clear a latched fault (the motor stays off until a mode is chosen)."""
+        runtime = self._get(unit_id)
+        try:
+            runtime.reset_fault()
+        except RuntimeCommandError as exc:
+            raise Conflict(f"unit {unit_id}: {exc}") from None
+        except WorkerDiedError as exc:
+            raise Conflict(f"unit {unit_id}: {exc}; connect again to restart it") from None
+        return self.status(unit_id)
+
+    # --- state ----------------------------------------------------------------------
+    def status(self, unit_id: int) -> schemas.UnitStatusOut:
+        """The unit's loop state and health (``connected`` False when it has no worker)."""
+        with self._lock:
+            runtime = self._runtimes.get(unit_id)
+        if runtime is None:
+            return schemas.UnitStatusOut(unit_id=unit_id, connected=False, alive=False, pid=None)
+        h = runtime.health()
+        health = schemas.LoopHealthOut(
+            pacing=h.pacing,
+            period_s=h.period_s,
+            ticks=h.ticks,
+            lateness_p50_s=_finite(h.lateness_p50_s),
+            lateness_p99_s=_finite(h.lateness_p99_s),
+            lateness_max_s=h.lateness_max_s,
+            overruns=h.overruns,
+            longest_overrun_run=h.longest_overrun_run,
+            compute_max_s=h.compute_max_s,
+            granted=[g.name or "" for g in type(h.granted) if g and h.granted & g],
+            watchdog_trips=h.watchdog_trips,
+        )
+        out = schemas.UnitStatusOut(
+            unit_id=unit_id, connected=True, alive=runtime.is_alive(), pid=runtime.pid,
+            health=health,
+        )  # fmt: skip
+        if runtime.crash is not None:
+            out.crash = f"worker exited with code {runtime.crash.exitcode}"
+        if out.alive:
+            try:
+                state = runtime.request("status", timeout_s=COMMAND_TIMEOUT_S)
+            except (WorkerDiedError, concurrent.futures.TimeoutError):
+                return out
+            out.mode = state["mode"]
+            out.faults = list(state["fault_names"])
+            out.fault_message = state["fault_message"]
+            out.reference_deg = state["reference_deg"]
+            out.voltage_v = state["voltage_v"]
+            out.has_law = bool(state["has_law"])
+        elif h.faults:
+            out.faults = [f.name or "" for f in RuntimeFault if f and h.faults & f]
+        return out
+
+    def connected_ids(self) -> list[int]:
+        with self._lock:
+            return sorted(self._runtimes)
+
+    def telemetry(
+        self, unit_id: int, seq: int | None, decimation: int, max_records: int = 2000
+    ) -> dict[str, Any]:
+        """New samples since ``seq`` (None: from now), every ``decimation``-th by sequence.
+
+        Returns ``{"next_seq", "lost", "fields", "samples"}`` where ``samples`` is a list
+        of rows in ``fields`` order (NaN as null) and ``lost`` counts records overwritten
+        before they could be read.
+        """
+        reader = self._get(unit_id).reader()
+        start = reader.head if seq is None else seq
+        records, next_seq, lost = reader.read_since(start, max_records)
+        if decimation > 1 and len(records):
+            records = records[records["seq"] % decimation == 0]
+        fields = list(records.dtype.names or ())
+        rows = [
+            [None if isinstance(v, float) and not math.isfinite(v) else v for v in row]
+            for row in records.tolist()
+        ]
+        return {"next_seq": next_seq, "lost": lost, "fields": fields, "samples": rows}
+
+    def gauges(self) -> list[Gauge]:
+        """Loop health of every connected unit, for ``/metrics``."""
+        with self._lock:
+            items = sorted(self._runtimes.items())
+        families: dict[str, tuple[str, list[tuple[tuple[tuple[str, str], ...], float]]]] = {
+            "throttlelab_loop_alive": ("1 when the unit's worker runs.", []),
+            "throttlelab_loop_lateness_p50_seconds": ("Loop lateness median.", []),
+            "throttlelab_loop_lateness_p99_seconds": ("Loop lateness 99th percentile.", []),
+            "throttlelab_loop_lateness_max_seconds": ("Largest loop lateness.", []),
+            "throttlelab_loop_overruns": ("Missed deadlines since the worker started.", []),
+            "throttlelab_loop_longest_overrun_run": ("Longest run of missed deadlines.", []),
+            "throttlelab_loop_ticks": ("Loop ticks since the worker started.", []),
+            "throttlelab_loop_faults": ("Latched runtime fault bits.", []),
+        }
+        for unit_id, runtime in items:
+            labels = (("unit_id", str(unit_id)),)
+            h = runtime.health()
+            values = {
+                "throttlelab_loop_alive": 1.0 if runtime.is_alive() else 0.0,
+                "throttlelab_loop_lateness_p50_seconds": h.lateness_p50_s,
+                "throttlelab_loop_lateness_p99_seconds": h.lateness_p99_s,
+                "throttlelab_loop_lateness_max_seconds": h.lateness_max_s,
+                "throttlelab_loop_overruns": float(h.overruns),
+                "throttlelab_loop_longest_overrun_run": float(h.longest_overrun_run),
+                "throttlelab_loop_ticks": float(h.ticks),
+                "throttlelab_loop_faults": float(int(h.faults)),
+            }
+            for name, value in values.items():
+                families[name][1].append((labels, value))
+        return [Gauge(name, text, tuple(samples)) for name, (text, samples) in families.items()]
