@@ -174,6 +174,7 @@ class Runner:
         self.poll_commands()
         loop.tick()
         self._tick_accounting(t0)
+        hdr[L.H_COMPUTE_MAX_NS] = 0  # the priming tick's compile time is not a tick cost
         deadline = perf() + period
         while not self.stopping:
             now = perf()
