@@ -37,6 +37,7 @@ class Settings(BaseSettings):
     login_window_s: float = Field(default=60.0, gt=0)
     frontend_dir: Path = REPO_FRONTEND_DIST
     runtime_pacing: Literal["realtime", "lockstep"] = "realtime"
+    connect_sim_units: bool = False  # start the workers of the --sim-units at start-up
 
     def resolved_database_url(self) -> str:
         """The database URL: ``database_url`` if set, else the SQLite file in ``data_dir``."""

@@ -16,6 +16,7 @@ from contextlib import asynccontextmanager
 from fastapi import APIRouter, FastAPI
 from fastapi.routing import APIRoute
 from fastapi.staticfiles import StaticFiles
+from starlette.concurrency import run_in_threadpool
 
 from app import security
 from app.api import errors
@@ -26,7 +27,7 @@ from app.services import bootstrap
 from app.services import units as unit_services
 from app.services.context import AppContext
 from app.services.limiter import LoginLimiter
-from app.store import Store, open_store
+from app.store import Store, StoreError, open_store
 
 log = logging.getLogger("app")
 
@@ -56,6 +57,16 @@ def build_context(settings: Settings, store: Store | None = None) -> AppContext:
     return ctx
 
 
+def _connect_sim_units(ctx: AppContext) -> None:
+    """Start the workers of the start-up simulated units (failures are logged, not fatal)."""
+    for unit_id in unit_services.sim_unit_ids(ctx, ctx.settings.sim_units):
+        try:
+            ctx.live.connect(unit_id)
+            log.info("unit %s connected (%s pacing)", unit_id, ctx.settings.runtime_pacing)
+        except StoreError as exc:
+            log.error("unit %s: not connected at start-up: %s", unit_id, exc)
+
+
 def _docstrings_as_summaries(router: APIRouter) -> None:
     """Use each route's one-line docstring as its OpenAPI summary."""
     for route in router.routes:
@@ -70,6 +81,8 @@ def create_app(settings: Settings | None = None, *, store: Store | None = None) 
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        if settings.connect_sim_units and settings.sim_units:
+            await run_in_threadpool(_connect_sim_units, ctx)
         try:
             yield
         finally:

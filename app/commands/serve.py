@@ -1,12 +1,13 @@
 """``throttlelab serve``: the REST API, the dashboard and (with the runtime) the units.
 
     throttlelab serve [--host H] [--port P] [--data-dir D] [--database-url U]
-                      [--sim-units N] [--demo]
+                      [--sim-units N] [--demo] [--no-connect]
 
 Options override the ``THROTTLELAB_*`` environment (see :mod:`app.config`). ``--demo``
 creates (or refreshes the passwords of) a demo admin, engineer and operator and prints
 their credentials; ``--sim-units N`` registers ``SIM-0001``… (the nominal unit first,
-then units drawn from the manufacturing spread) unless they already exist.
+then units drawn from the manufacturing spread) unless they already exist, and connects
+them (starts their real-time workers) unless ``--no-connect``.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ def _settings(args: argparse.Namespace) -> Any:
     }
     if args.demo:
         overrides["demo"] = True
+    overrides["connect_sim_units"] = not args.no_connect
     try:
         return Settings(**overrides)
     except ValidationError as exc:
@@ -93,6 +95,11 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--demo", action="store_true", help="create demo users and print their credentials"
+    )
+    parser.add_argument(
+        "--no-connect",
+        action="store_true",
+        help="register the --sim-units but do not start their real-time workers",
     )
     parser.add_argument(
         "--log-level", default="info", choices=("debug", "info", "warning", "error")

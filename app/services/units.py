@@ -145,3 +145,10 @@ def ensure_sim_units(ctx: AppContext, count: int) -> list[str]:
             continue
         created.append(serial)
     return created
+
+
+def sim_unit_ids(ctx: AppContext, count: int) -> list[int]:
+    """The ids of the start-up simulated units ``SIM-0001``… that exist."""
+    serials = {f"SIM-{index + 1:04d}" for index in range(count)}
+    with ctx.store.session() as session:
+        return [row.id for row in units.list_units(session) if row.serial in serials]

@@ -84,6 +84,8 @@ def test_serve_demo_with_a_simulated_unit(tmp_path: Path) -> None:
             assert [(u["serial"], u["connection_settings"]["address"]) for u in units] == [
                 ("SIM-0001", "nominal")
             ]
+            status = client.get(f"/api/units/{units[0]['id']}/status", headers=auth).json()
+            assert (status["connected"], status["alive"], status["mode"]) == (True, True, "off")
             made = client.post(
                 "/api/units",
                 json={"serial": "ETB-LIVE", "connection_settings": {"address": "spread:2:1"}},
