@@ -8,5 +8,9 @@ ruff check core hardware app tests bench
 ruff format --check core hardware app tests bench
 echo "== mypy"
 mypy core hardware app
+echo "== postgresql (for the store's tests)"
+THROTTLELAB_TEST_POSTGRES_URL=$(bash scripts/postgres.sh)
+export THROTTLELAB_TEST_POSTGRES_URL
+echo "$THROTTLELAB_TEST_POSTGRES_URL"
 echo "== pytest"
 pytest -q "$@"
