@@ -4,11 +4,15 @@
 compensation softened over 3 samples and the overlapping-spring fix — its best result
 (Table 8).
 
-``tuned``: LQG designed on the unit's own linearisation near the dead-zone (physical
-state basis, the same in both regions, so region switching is bumpless by
-construction), with reference feed-forward through the model's steady state and
-disturbance-estimate feedback. Its weights are a first candidate: it does not yet meet
-SPEC §2 on the nonlinear unit (see issue 3's notes); the battery reports it honestly.
+``tuned``: LQG designed on the unit's own linearisation 2.5° either side of limp-home
+(physical state basis [θ, ω, i], the same in both regions, so one observer state is
+shared and only the matrices switch: bumpless by construction), with reference
+feed-forward through the model's steady state, feedback of the observer's
+input-disturbance estimate (which is the integral action that breaks friction),
+clamping anti-windup and soft compensation over ±0.6° (the overlap band: inside it the
+compensation follows the springs' falling torque instead of jumping). On the nominal
+unit it passes 11 of the 16 battery steps (every "above" step); the misses are small
+steps near the dead-zone below it (see issue 3's notes).
 """
 
 from __future__ import annotations
@@ -46,14 +50,14 @@ def tuned_designs(
         lin = linearize_discrete(unit, unit.limp_home_deg + off, 1e-3, temperature_c)
         model = make_model(lin.A, lin.B, lin.C, 0.0, 1e-3)
         ctrl = ControllerWeights.make(
-            Q1=[1.0 * _R2D**2, 1e-4 * _R2D**2, 0.0, 0.1],
+            Q1=[4.0 * _R2D**2, 2e-4 * _R2D**2, 0.0, 0.01],
             Q2=1.0,
             Q12=[0.0, 0.0, 0.0, 0.0],
             q=[0.0, 0.0, 0.0, 1.0],
             alpha=0.0,
         )
         obs = ObserverWeights.make(
-            R1=[1e-6, 1e-2, 1e-2, 1e-1],
+            R1=[0.0, 0.0, 0.0, 1.0],
             R2=3e-4,
             R12=[0.0, 0.0, 0.0, 0.0],
             q=[0.0, 0.0, 0.0, 1.0],
@@ -72,10 +76,13 @@ def make_law(
     if name == "tuned":
         above, below = tuned_designs(unit, temperature_c)
         cfg = LawConfig(
-            compensation="hard",
+            compensation="soft",
+            soft_band_deg=0.6,
             soften_samples=0,
             feedforward=True,
             disturbance_feedback=True,
+            anti_windup="clamping",
+            shared_observer=True,
             voltage_limit_v=unit.voltage_limit_v,
         )
         return ControlLaw(above, below, dead_zone, cfg)

@@ -27,14 +27,15 @@ from numba import njit
 C_H, C_VMAX, C_COMP, C_SOFT_BAND, C_SOFTEN_N = 0, 1, 2, 3, 4
 C_FIX, C_FIX_BAND, C_USE_FF, C_DIST_FB, C_PREFILTER = 5, 6, 7, 8, 9
 C_B_U, C_B_L, C_DZPOS, C_SWITCH_HYST = 10, 11, 12, 13
-N_CONFIG = 14
+C_INT_BAND, C_AW_CLAMP, C_SHARED, C_REFMODEL_W = 14, 15, 16, 17
+N_CONFIG = 18
 
 COMP_NONE, COMP_HARD, COMP_SOFT, COMP_REFERENCE = 0, 1, 2, 3
 
 # misc state vector
 S_RF, S_COMP, S_COMP_FROM, S_SOFTEN_K, S_REGION, S_Y1, S_Y2, S_UD, S_COMP_TARGET = range(9)
-S_TICKS, S_V = 9, 10
-N_STATE = 11
+S_TICKS, S_V, S_YM, S_YMD = 9, 10, 11, 12
+N_STATE = 13
 
 
 @njit(cache=True)
@@ -68,6 +69,19 @@ def tick(
     st[S_RF] = rf
     yr = y_deg - dz
     rr = rf - dz
+    # reference model for the integrator: a critically damped second-order response to
+    # the reference; the integrator sees only the deviation from it (model following)
+    wm = cfg[C_REFMODEL_W]
+    if st[S_TICKS] == 0.0:
+        st[S_YM] = y_deg
+        st[S_YMD] = 0.0
+    if wm > 0.0:
+        acc_m = wm * wm * (rf - st[S_YM]) - 2.0 * wm * st[S_YMD]
+        st[S_YMD] += h * acc_m
+        st[S_YM] += h * st[S_YMD]
+        ri = st[S_YM] - dz
+    else:
+        ri = rr
     # region by the measured angle, with a little hysteresis
     region = int(st[S_REGION])
     hyst = cfg[C_SWITCH_HYST]
@@ -77,19 +91,22 @@ def tick(
         region = 0
     st[S_REGION] = region
     # controller outputs of both regions
+    shared = cfg[C_SHARED] != 0.0
     u0 = 0.0
     u1 = 0.0
     for j in range(2):
-        u = -ll[j, n] * xi[j]
+        # shared: one observer state and one integrator (row 0), the active region's gains
+        sj = 0 if shared else j
+        u = -ll[j, n] * xi[sj]
         for k in range(n):
-            u -= ll[j, k] * xh[j, k]
+            u -= ll[j, k] * xh[sj, k]
         if cfg[C_USE_FF] != 0.0:
             ff = nu[j]
             for k in range(n):
                 ff += ll[j, k] * nx[j, k]
             u += ff * rr
         if cfg[C_DIST_FB] != 0.0:
-            u -= xh[j, n]
+            u -= xh[sj, n]
         if j == 0:
             u0 = u
         else:
@@ -146,23 +163,34 @@ def tick(
         v = -vmax
     u_lin = v - comp
     # tracking (bumpless transfer and anti-windup), then integrate, then observe
+    saturated = u_lin != ud
     for j in range(2):
+        if shared and j != region:
+            continue
+        sj = 0 if shared else j
         uj = u0 if j == 0 else u1
         li = ll[j, n]
-        if li != 0.0:
-            xi[j] += (uj - u_lin) / li
-        xi[j] += h * (rr - yr)
+        integrate = True
+        if (j != region or cfg[C_AW_CLAMP] == 0.0) and not (shared and cfg[C_AW_CLAMP] != 0.0):
+            # tracking: this controller's output follows the applied one (Fig. 19)
+            if li != 0.0:
+                xi[sj] += (uj - u_lin) / li
+        elif saturated and (ud - u_lin) * (-li) * (ri - yr) > 0.0:
+            integrate = False  # clamping: do not integrate further into saturation
+        band = cfg[C_INT_BAND]
+        if integrate and (band <= 0.0 or abs(ri - yr) < band):
+            xi[sj] += h * (ri - yr)
         e = yr
         for k in range(m):
-            e -= co[j, k] * xh[j, k]
-        # x̂ ← Φo x̂ + Γo u + K e  (in place, via the misc scratch of the next row)
+            e -= co[j, k] * xh[sj, k]
+        # x̂ ← Φo x̂ + Γo u + K e  (in place, via the scratch rows 2 and 3)
         for k in range(m):
             acc_k = gam[j, k] * u_lin + kk[j, k] * e
             for q in range(m):
-                acc_k += phi[j, k, q] * xh[j, q]
-            xh[2 + j, k] = acc_k
+                acc_k += phi[j, k, q] * xh[sj, q]
+            xh[2 + sj, k] = acc_k
         for k in range(m):
-            xh[j, k] = xh[2 + j, k]
+            xh[sj, k] = xh[2 + sj, k]
     st[S_UD] = ud
     st[S_V] = v
     st[S_TICKS] += 1.0

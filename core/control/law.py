@@ -56,6 +56,17 @@ class LawConfig:
     guard_mode : refuse | two-stage
     travel_deg : allowed reference range
     switch_hysteresis_deg : region switching hysteresis around the dead-zone position
+    integrate_band_deg : integrate the error only while it is smaller than this
+        (conditional integration; 0: always)
+    anti_windup : tracking (the active integrator follows the saturated output, thesis
+        Fig. 19) or clamping (the active integrator stops while saturated)
+    shared_observer : one observer state and integrator for both regions, whose
+        matrices switch with the region (for designs in a common state basis, e.g. the
+        unit's physical linearisation); otherwise each region has its own observer and
+        the inactive controller tracks the active one
+    reference_model_rad_s : natural frequency of a critically damped reference model;
+        when set, the integrator integrates the deviation from the model's response
+        instead of from the reference, so a nominal transient does not wind it up
     """
 
     compensation: str = "hard"
@@ -71,6 +82,10 @@ class LawConfig:
     guard_mode: str = "two-stage"
     travel_deg: tuple[float, float] = (-0.5, 90.0)
     switch_hysteresis_deg: float = 0.0
+    integrate_band_deg: float = 0.0
+    anti_windup: str = "tracking"
+    shared_observer: bool = False
+    reference_model_rad_s: float = 0.0
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -80,6 +95,8 @@ class LawConfig:
             )
         if self.guard_mode not in ("refuse", "two-stage"):
             raise ValueError(f"guard_mode={self.guard_mode!r}: use 'refuse' or 'two-stage'")
+        if self.anti_windup not in ("tracking", "clamping"):
+            raise ValueError(f"anti_windup={self.anti_windup!r}: use 'tracking' or 'clamping'")
         if self.voltage_limit_v <= 0:
             raise ValueError(f"voltage_limit_v must be positive, got {self.voltage_limit_v}")
 
@@ -154,6 +171,10 @@ class ControlLaw:
             float(np.exp(-c.h_s / c.prefilter_tau_s)) if c.prefilter_tau_s > 0 else 0.0
         )
         cfg[K.C_SWITCH_HYST] = c.switch_hysteresis_deg
+        cfg[K.C_INT_BAND] = c.integrate_band_deg
+        cfg[K.C_AW_CLAMP] = 1.0 if c.anti_windup == "clamping" else 0.0
+        cfg[K.C_SHARED] = 1.0 if c.shared_observer else 0.0
+        cfg[K.C_REFMODEL_W] = c.reference_model_rad_s
         self._cfg = cfg
         self._stage: _TwoStage | None = None
         self._reference = self.dead_zone.dzpos_deg

@@ -134,3 +134,18 @@ def test_battery_cli_json(capsys):
     assert "--unit" in capsys.readouterr().err
     assert main(["battery", "--controller", "nope"]) == 2
     assert "unknown controller" in capsys.readouterr().err
+
+
+def test_tuned_controller_meets_the_spec_above_and_beats_the_thesis():
+    unit = nominal_unit()
+    dz = DeadZone(unit.b_u_v, unit.b_l_v, unit.limp_home_deg)
+    steps = select_steps(("above",))
+    tuned = run_battery(SimulatedThrottle(unit, seed=0), make_law("tuned", unit, dz), steps=steps)
+    thesis = run_battery(SimulatedThrottle(unit, seed=0), make_law("thesis", unit, dz), steps=steps)
+    assert tuned.passed == len(steps), [s.to_dict()["fails"] for s in tuned.steps]
+    assert thesis.passed < tuned.passed
+
+
+def test_shared_observer_and_clamping_config_is_validated():
+    with pytest.raises(ValueError, match="anti_windup"):
+        LawConfig(anti_windup="sometimes")
