@@ -78,6 +78,14 @@ MAGIC = 0x54484C5254  # "THLRT"
     H_WATCHDOG_TRIPS,
 ) = range(25)
 
+# the level-2 supervisor's words (core.safety): bits assumed in the last tick (not yet
+# confirmed), the tick of the first confirmation since the last reset (-1: none), and the
+# limp-home self-test of the current worker (0 not run, 1 passed, 2 failed; its time in µs)
+H_SAFETY_ASSUMED = 25
+H_SAFETY_FIRST_TICK = 26
+H_SELF_TEST = 27
+H_SELF_TEST_US = 28
+
 STATE_IDLE, STATE_RUNNING, STATE_STOPPED = 0, 1, 2
 
 

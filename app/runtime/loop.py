@@ -26,12 +26,16 @@ from app.runtime.protocol import (
     RuntimeCommandError,
     RuntimeConfig,
     RuntimeFault,
+    runtime_fault_bits,
 )
+from core.safety import Supervisor
 from hardware.base import DriverDisabledError, FaultFlag, Sample, ThrottleDriver
 
 Emit = Callable[[tuple[Any, ...]], None]
 _NAN = math.nan
 _DISABLED = int(FaultFlag.DRIVER_DISABLED)
+_BUS = int(FaultFlag.BUS_CRC | FaultFlag.BUS_COUNTER | FaultFlag.BUS_TIMEOUT)
+_NOT_GENERIC = _DISABLED | _BUS  # bus faults go through the supervisor, at once
 _MODES = {"off": Mode.OFF, "voltage": Mode.VOLTAGE, "closed_loop": Mode.CLOSED_LOOP}
 
 
@@ -146,6 +150,8 @@ class UnitLoop:
         self._dec_count = 0
         self._fault_ticks = 0
         self._law_reset_pending = False
+        #: the level-2 supervisor (independent of the law), checked every tick
+        self.safety = Supervisor(config.supervisor_config())
         # experiment state
         self._exp_rid: int | None = None
         self._exp_fn: Callable[[], float] | None = None
@@ -159,6 +165,8 @@ class UnitLoop:
         self._hdr[L.H_MODE] = int(Mode.OFF)
         self._hdr[L.H_FAULTS] = 0
         self._hdr[L.H_DECIMATION] = self.decimation
+        self._hdr[L.H_SAFETY_ASSUMED] = 0
+        self._hdr[L.H_SAFETY_FIRST_TICK] = -1
 
     # --- the hot path ---------------------------------------------------------------
     def tick(self) -> None:
@@ -177,7 +185,7 @@ class UnitLoop:
             s = drv.read()
             t_s, s1, s2, cur = s.t_s, s.sensor1_deg, s.sensor2_deg, s.current_a
             dfaults = int(s.faults)
-            if dfaults & ~_DISABLED:
+            if dfaults & ~_NOT_GENERIC:
                 self._fault_ticks += 1
                 if self._fault_ticks >= self.config.fault_debounce_ticks and not (
                     self.faults & RuntimeFault.DRIVER_FAULT
@@ -189,6 +197,7 @@ class UnitLoop:
             else:
                 self._fault_ticks = 0
             mode = self.mode
+            ref_active = False
             if mode != Mode.OFF:
                 law = self.law
                 if self._law_reset_pending and law is not None:
@@ -200,6 +209,7 @@ class UnitLoop:
                     cmd_v = self.voltage_v
                 elif mode == Mode.CLOSED_LOOP:
                     ref = self.reference_deg
+                    ref_active = True
                     cmd_v = law.update(s1, ref)  # type: ignore[union-attr]
                 else:
                     fn = self._exp_fn
@@ -208,9 +218,17 @@ class UnitLoop:
                         cmd_v = x
                     else:
                         ref = x
+                        ref_active = True
                         cmd_v = law.update(s1, ref)  # type: ignore[union-attr]
                 if cmd_v != cmd_v:
                     raise ValueError("commanded voltage is NaN")
+            # the level-2 supervisor sees the sample and the command before the motor does
+            sup = self.safety
+            new = sup.check(s1, s2, ref, cmd_v, ref_active, bool(dfaults & _BUS))
+            self._hdr[L.H_SAFETY_ASSUMED] = sup.assumed
+            if new:
+                self._latch_safety(new, dfaults)  # motor off; the record keeps the command
+            elif mode != Mode.OFF:
                 applied = drv.write(cmd_v)
                 if law is not None and (mode == Mode.CLOSED_LOOP or not self._exp_target_voltage):
                     tel = getattr(law, "telemetry", None)
@@ -269,9 +287,24 @@ class UnitLoop:
         self.tick_index += 1
 
     # --- faults ---------------------------------------------------------------------
+    def _latch_safety(self, safety_bits: int, driver_faults: int = 0) -> None:
+        """Latch what the supervisor confirmed (motor off) with its reason."""
+        if self._hdr[L.H_SAFETY_FIRST_TICK] < 0:
+            self._hdr[L.H_SAFETY_FIRST_TICK] = self.tick_index
+        message = f"supervisor: {self.safety.describe(safety_bits)}"
+        if driver_faults & _BUS:
+            message += f" ({FaultFlag(driver_faults & _BUS)!r})"
+        self._latch(RuntimeFault(runtime_fault_bits(safety_bits)), message)
+
+    def report_overruns(self, consecutive: int) -> None:
+        """The pacing's run of missed deadlines, judged by the supervisor."""
+        new = self.safety.report_overruns(consecutive)
+        if new:
+            self._latch_safety(new)
+
     def _latch(self, bit: RuntimeFault, message: str) -> None:
         self.driver.disable()
-        new = not self.faults & bit
+        new = bool(bit & ~self.faults)
         self.faults |= int(bit)
         self._hdr[L.H_FAULTS] = self.faults
         if self.fault_message is None:
@@ -410,7 +443,10 @@ class UnitLoop:
             self.faults = 0
             self.fault_message = None
             self._fault_ticks = 0
+            self.safety.reset()
             self._hdr[L.H_FAULTS] = 0
+            self._hdr[L.H_SAFETY_ASSUMED] = 0
+            self._hdr[L.H_SAFETY_FIRST_TICK] = -1
             return {"faults": 0}
         if name == "set_decimation":
             d = int(args.get("decimation", 0))
@@ -466,6 +502,9 @@ class UnitLoop:
             "faults": self.faults,
             "fault_names": [f.name for f in RuntimeFault if f and self.faults & f],
             "fault_message": self.fault_message,
+            "assumed_faults": [
+                f.name for f in RuntimeFault if f and runtime_fault_bits(self.safety.assumed) & f
+            ],
             "voltage_v": self.voltage_v,
             "reference_deg": None if math.isnan(self.reference_deg) else self.reference_deg,
             "tick": self.tick_index,

@@ -198,9 +198,7 @@ class Runner:
                 if run > hdr[L.H_LONGEST_RUN]:
                     hdr[L.H_LONGEST_RUN] = run
                 if run > max_run and not loop.faults & RuntimeFault.OVERRUN:
-                    loop._latch(
-                        RuntimeFault.OVERRUN, f"{run} consecutive missed deadlines (> {max_run})"
-                    )
+                    loop.report_overruns(run)  # the supervisor confirms and latches
             elif hdr[L.H_OVERRUN_RUN]:
                 hdr[L.H_OVERRUN_RUN] = 0
             self.poll_commands()

@@ -15,6 +15,8 @@ from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
+from core.safety import SafetyFault, SupervisorConfig
+
 Pacing = Literal["realtime", "lockstep"]
 
 #: every command the worker understands (``args`` in brackets)
@@ -62,6 +64,33 @@ class RuntimeFault(enum.IntFlag):
     DRIVER_FAULT = 2  # the driver reported fault bits for the debounce time
     OVERRUN = 4  # more than ``max_consecutive_overruns`` missed deadlines in a row
     WATCHDOG = 8  # the app's watchdog saw the heartbeat stall and forced the motor off
+    # confirmed by the level-2 supervisor (core.safety), SPEC §6
+    PLAUSIBILITY = 16  # the redundant sensors disagree by more than 5 % of the range
+    SENSOR_RANGE = 32  # a position sensor reads outside its range
+    JAM = 64  # closed loop: |r - theta| > 10 %angle for more than 1 s
+    BUS = 128  # the bus driver reported a CRC error, a counter jump or a timeout
+    LIMIT = 256  # an active reference or a commanded voltage beyond its limit
+
+
+#: how each :class:`core.safety.SafetyFault` bit is latched in the loop
+SAFETY_TO_RUNTIME = {
+    SafetyFault.PLAUSIBILITY: RuntimeFault.PLAUSIBILITY,
+    SafetyFault.SENSOR_RANGE: RuntimeFault.SENSOR_RANGE,
+    SafetyFault.JAM: RuntimeFault.JAM,
+    SafetyFault.OVERRUN: RuntimeFault.OVERRUN,
+    SafetyFault.BUS: RuntimeFault.BUS,
+    SafetyFault.REFERENCE_LIMIT: RuntimeFault.LIMIT,
+    SafetyFault.VOLTAGE_LIMIT: RuntimeFault.LIMIT,
+}
+
+
+def runtime_fault_bits(safety_bits: int) -> int:
+    """The :class:`RuntimeFault` bits for a set of :class:`core.safety.SafetyFault` bits."""
+    out = 0
+    for src, dst in SAFETY_TO_RUNTIME.items():
+        if safety_bits & src:
+            out |= int(dst)
+    return out
 
 
 class Granted(enum.IntFlag):
@@ -134,6 +163,14 @@ class RuntimeConfig:
     reference_min_deg, reference_max_deg : allowed reference range [deg]
     watchdog_limit_s : heartbeat stall that trips the app's watchdog [s]
     decimation : publish every N-th tick to the ring
+    supervisor : the level-2 supervisor's limits (None: the defaults of
+        :class:`core.safety.SupervisorConfig` with this config's period, overrun,
+        voltage and reference limits)
+    limp_home_self_test : run the limp-home self-test before the worker reports ready
+        (None: in realtime pacing only, so lockstep traces stay bit-exact)
+    limp_home_deg : the unit's configured limp-home (None: the driver's ``unit``)
+    limp_home_band_deg : half-width of the self-test's band [deg]
+    limp_home_timeout_s : the plate must be home within this time [s]
     """
 
     driver: DriverSpec = field(default_factory=DriverSpec)
@@ -151,6 +188,30 @@ class RuntimeConfig:
     reference_max_deg: float = 90.0
     watchdog_limit_s: float = 5e-3
     decimation: int = 1
+    supervisor: SupervisorConfig | None = None
+    limp_home_self_test: bool | None = None
+    limp_home_deg: float | None = None
+    limp_home_band_deg: float = 1.0
+    limp_home_timeout_s: float = 1.0
+
+    def supervisor_config(self) -> SupervisorConfig:
+        """The supervisor limits in effect (see ``supervisor``)."""
+        if self.supervisor is not None:
+            return self.supervisor
+        return SupervisorConfig(
+            period_s=self.period_s,
+            max_consecutive_overruns=self.max_consecutive_overruns,
+            voltage_limit_v=self.voltage_limit_v,
+            reference_min_deg=self.reference_min_deg,
+            reference_max_deg=self.reference_max_deg,
+        )
+
+    @property
+    def runs_self_test(self) -> bool:
+        """Whether the worker runs the limp-home self-test at start-up."""
+        if self.limp_home_self_test is None:
+            return self.pacing == "realtime"
+        return self.limp_home_self_test
 
     def __post_init__(self) -> None:
         if self.pacing not in ("realtime", "lockstep"):
@@ -171,6 +232,10 @@ class RuntimeConfig:
             raise ValueError(f"watchdog_limit_s must be > 0, got {self.watchdog_limit_s}")
         if self.decimation < 1:
             raise ValueError(f"decimation must be >= 1, got {self.decimation}")
+        if not self.limp_home_band_deg > 0:
+            raise ValueError(f"limp_home_band_deg must be > 0, got {self.limp_home_band_deg}")
+        if not self.limp_home_timeout_s > 0:
+            raise ValueError(f"limp_home_timeout_s must be > 0, got {self.limp_home_timeout_s}")
 
 
 @dataclass(frozen=True)

@@ -21,15 +21,27 @@ from app.runtime import layout as L
 from app.runtime.loop import GuardedDriver, UnitLoop, build_law
 from app.runtime.pacing import Runner, apply_realtime_privileges
 from app.runtime.protocol import DriverSpec, Granted, RuntimeConfig
+from app.runtime.selftest import run_limp_home_self_test
 from hardware.base import ThrottleDriver
 
 
 def open_driver(spec: DriverSpec) -> ThrottleDriver:
-    """Open a registered driver by name (the CAN drivers register on import)."""
+    """Open a registered driver by name (the CAN drivers register on import).
+
+    A name of the form ``package.module:Class`` imports that driver class instead (test
+    doubles and drivers outside the registry).
+    """
     import hardware
 
     with contextlib.suppress(ImportError):
         import hardware.can
+    if ":" in spec.name:
+        from app.runtime.loop import import_object
+
+        cls = import_object(spec.name)
+        if not (isinstance(cls, type) and issubclass(cls, ThrottleDriver)):
+            raise ValueError(f"driver {spec.name!r} is not a ThrottleDriver class")
+        return cls(**spec.kwargs)  # type: ignore[no-any-return]
     return hardware.driver_class(spec.name)(**spec.kwargs)
 
 
@@ -82,6 +94,21 @@ def worker_main(
         except Exception as exc:
             sender.put(("startup_error", f"{type(exc).__name__}: {exc}"))
             raise SystemExit(1) from None
+        self_test = None
+        if config.runs_self_test:
+            try:
+                result = run_limp_home_self_test(config, guarded)
+            except Exception as exc:
+                sender.put(("startup_error", f"limp-home self-test: {type(exc).__name__}: {exc}"))
+                raise SystemExit(1) from None
+            hdr[L.H_SELF_TEST] = 1 if result.passed else 2
+            hdr[L.H_SELF_TEST_US] = round(result.time_s * 1e6)
+            if not result.passed:
+                sender.put(("startup_error", f"unit refused: {result.reason}"))
+                raise SystemExit(1)
+            self_test = {"passed": True, "time_s": result.time_s, "reason": result.reason}
+        else:
+            hdr[L.H_SELF_TEST] = 0
         granted, line = Granted.NONE, "lockstep pacing: no affinity, no SCHED_FIFO"
         if config.pacing == "realtime":
             granted, line = apply_realtime_privileges(config)
@@ -90,7 +117,12 @@ def worker_main(
         hdr[L.H_PID] = os.getpid()
         hdr[L.H_GENERATION] += 1
         hdr[L.H_STATE] = L.STATE_RUNNING
-        sender.put(("ready", {"pid": os.getpid(), "granted": int(granted), "line": line}))
+        sender.put(
+            (
+                "ready",
+                {"pid": os.getpid(), "granted": int(granted), "line": line, "self_test": self_test},
+            )
+        )
         gc.collect()
         gc.freeze()
         gc.disable()
