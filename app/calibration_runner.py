@@ -1,0 +1,142 @@
+"""Play the start-up calibration experiments on a lockstep driver and analyse them.
+
+Sequence: sensor scaling (limp-home at the first sample, lower and upper stop), a rest
+that lets the springs return the plate to limp-home, then the chosen dead-zone method
+on the requested side(s). Angles come from the scaling just measured. ``duration_ms``
+counts every sample of the sequence; the dead-zone part is also given on its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from core.calibration import (
+    CLOSED_LOOP,
+    DATASHEET,
+    METHODS,
+    OPEN_LOOP,
+    CalibrationError,
+    DeadZoneEstimate,
+    Experiment,
+    ScalingPlan,
+    SensorScaling,
+    SideResult,
+    StepExperiment,
+    SweepExperiment,
+    SweepPlan,
+    Trace,
+    TraceRecorder,
+    analyse_scaling,
+    analyse_steps,
+    analyse_sweep,
+    observe,
+    step_values,
+)
+
+
+class LockstepDriver(Protocol):
+    def read(self) -> Any: ...
+    def write(self, voltage_v: float) -> float: ...
+    def step(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class CalibrationRun:
+    """Everything one calibration produced."""
+
+    method: str
+    sides: tuple[str, ...]
+    scaling: SensorScaling
+    estimate: DeadZoneEstimate
+    side_results: tuple[SideResult, ...]
+    scaling_trace: Trace
+    return_samples: int
+    dead_zone_trace: Trace
+
+    @property
+    def duration_ms(self) -> float:
+        return 1e3 * (
+            self.scaling_trace.duration_s
+            + self.return_samples * 1e-3
+            + self.dead_zone_trace.duration_s
+        )
+
+    @property
+    def dead_zone_duration_ms(self) -> float:
+        return 1e3 * self.dead_zone_trace.duration_s
+
+
+def play(
+    driver: LockstepDriver, experiment: Experiment, scaling: SensorScaling | None = None
+) -> Trace:
+    """Run an experiment to its end in lockstep and return its trace."""
+    rec = TraceRecorder()
+    for _ in range(1_000_000):
+        s = driver.read()
+        obs = observe(s.sensor1_v, s.sensor2_v, s.current_a, scaling, s.sensor1_deg)
+        v = experiment.next(obs)
+        if v is None:
+            break
+        applied = driver.write(v)
+        rec.add(obs, applied)
+        driver.step()
+    return rec.trace()
+
+
+def _rest(driver: LockstepDriver, samples: int) -> None:
+    for _ in range(samples):
+        driver.read()
+        driver.write(0.0)
+        driver.step()
+
+
+def calibrate(
+    driver: LockstepDriver,
+    method: str,
+    sides: tuple[str, ...] = ("lower", "upper"),
+    start: DeadZoneEstimate = DATASHEET,
+    *,
+    scaling_plan: ScalingPlan | None = None,
+    return_samples: int = 130,
+    scaling: SensorScaling | None = None,
+) -> CalibrationRun:
+    """Scaling (unless ``scaling`` is given), then ``method`` on ``sides``."""
+    if method not in METHODS:
+        raise ValueError(f"method={method!r}: use one of {', '.join(METHODS)}")
+    plan = scaling_plan or ScalingPlan()
+    empty = TraceRecorder().trace()
+    if scaling is None:
+        sc_trace = play(driver, plan.experiment())
+        scaling = analyse_scaling(sc_trace, plan)
+    else:
+        sc_trace = empty
+    _rest(driver, return_samples)
+    results: list[SideResult]
+    if method == "controller":
+        sweep = SweepExperiment(SweepPlan(), start, sides, limp_home_deg=scaling.limp_home_deg)
+        trace = play(driver, sweep, scaling)
+        results = analyse_sweep(trace, sweep)
+        th0 = sweep.limp_home_deg
+    else:
+        step_plan = OPEN_LOOP if method == "open-loop" else CLOSED_LOOP
+        segs = step_plan.segments(start, sides)
+        exp = StepExperiment(segs, limp_home_deg=scaling.limp_home_deg)
+        trace = play(driver, exp, scaling)
+        assert exp.limp_home_deg is not None
+        results = analyse_steps(step_values(trace, segs, exp.limp_home_deg), exp.limp_home_deg)
+        th0 = exp.limp_home_deg
+    if th0 is None:
+        raise CalibrationError("the dead-zone experiment never ran")
+    est = start
+    for r in results:
+        if not r.K > 0 or (r.b_v > 0) != (r.side == "upper"):
+            raise CalibrationError(
+                f"the {method} method gave an implausible {r.side} side "
+                f"(K={r.K:.4g} deg/V, b={r.b_v:.4g} V): the plate did not follow the steps"
+            )
+        est = est.with_side(r.side, r.K, r.b_v)
+    est = DeadZoneEstimate(est.b_u_v, est.b_l_v, est.K_u, est.K_l, scaling.limp_home_deg)
+    return CalibrationRun(
+        method, sides, scaling, est, tuple(results), sc_trace, return_samples, trace
+    )

@@ -1,0 +1,109 @@
+"""Start-up calibration: the eq. 5.1–5.8 analyses, the truth fit, memory and scaling."""
+
+import numpy as np
+import pytest
+
+from app.calibration_runner import calibrate, play
+from core.calibration import (
+    DATASHEET,
+    CalibrationMemory,
+    ScalingPlan,
+    SideResult,
+    analyse_scaling,
+    analyse_steps,
+    truth_fit,
+)
+from core.plant import nominal_unit, resolve_unit
+from hardware.simulated import SimulatedThrottle
+
+
+def _values(K_l, b_l, K_u, b_u, g_l=0.0, g_u=0.0):
+    """Step values obeying eq. 5.5 exactly: y = K (u − γ y − b) → y = K (u − b) / (1 + γ K)."""
+    out = {}
+    for n, u, K, b, g in (
+        (1, b_l - 0.10, K_l, b_l, g_l),
+        (2, b_l - 0.17, K_l, b_l, g_l),
+        (3, b_l - 0.25, K_l, b_l, g_l),
+        (4, b_u + 0.02, K_u, b_u, g_u),
+        (5, b_u + 0.05, K_u, b_u, g_u),
+    ):
+        out[n] = (u, g, K * (u - b) / (1 + g * K))
+    return out
+
+
+def test_open_loop_equations_recover_an_exact_eq_5_1_plant():
+    res = {r.side: r for r in analyse_steps(_values(14.0, -1.2, 95.0, 1.05), 17.5)}
+    assert res["lower"].K == pytest.approx(14.0) and res["lower"].b_v == pytest.approx(-1.2)
+    assert res["upper"].K == pytest.approx(95.0) and res["upper"].b_v == pytest.approx(1.05)
+    assert res["lower"].range_deg[1] < 17.5 < res["upper"].range_deg[0]
+
+
+def test_closed_loop_equations_remove_the_feedback():
+    vals = _values(14.0, -1.2, 95.0, 1.05, g_l=0.1, g_u=0.02)
+    vals.pop(3)
+    res = {r.side: r for r in analyse_steps(vals, 17.5)}
+    assert res["lower"].K == pytest.approx(14.0) and res["lower"].b_v == pytest.approx(-1.2)
+    assert res["upper"].K == pytest.approx(95.0) and res["upper"].b_v == pytest.approx(1.05)
+
+
+def test_truth_fit_over_the_linear_part_gives_the_spec_edges():
+    # SPEC §4: b_u = +1.05 V, b_l = −1.20 V; ≈95–100 °/V above and 13–15 °/V below
+    unit = nominal_unit()
+    K_u, b_u = truth_fit(unit, (18.5, 22.5))
+    K_l, b_l = truth_fit(unit, (14.5, 16.5))
+    assert b_u == pytest.approx(1.05, abs=1e-6) and b_l == pytest.approx(-1.20, abs=1e-6)
+    assert 90 < K_u < 100 and 13 < K_l < 15
+    # at 120 °C the edges scale with the armature resistance
+    _, b_hot = truth_fit(unit, (18.5, 22.5), 120.0)
+    assert b_hot == pytest.approx(1.05 * unit.resistance_at(120.0) / unit.resistance_ohm)
+
+
+def test_memory_alternates_sides_and_keeps_the_other_side():
+    mem = CalibrationMemory("nominal")
+    assert mem.estimate == DATASHEET and mem.next_side == "lower"
+    mem = mem.after(SideResult("lower", 15.0, -1.3, (14.0, 16.0)), limp_home_deg=17.4)
+    assert mem.next_side == "upper" and mem.estimate.b_l_v == -1.3
+    assert mem.estimate.b_u_v == DATASHEET.b_u_v and mem.estimate.limp_home_deg == 17.4
+    mem = mem.after(SideResult("upper", 99.0, 1.1, (19.0, 22.0)))
+    assert mem.next_side == "lower" and mem.runs == 2
+    assert (mem.estimate.b_l_v, mem.estimate.b_u_v) == (-1.3, 1.1)
+    assert CalibrationMemory.from_dict(mem.to_dict()) == mem
+    with pytest.raises(ValueError, match="next_side"):
+        CalibrationMemory("x", next_side="middle")
+
+
+@pytest.mark.parametrize("address", ["nominal", "spread:1:3"])
+def test_sensor_scaling_against_the_simulated_sensors(address):
+    unit = resolve_unit(address)
+    driver = SimulatedThrottle(unit, seed=4)
+    plan = ScalingPlan()
+    sc = analyse_scaling(play(driver, plan.experiment()), plan)
+    assert sc.scale_deg_per_v == pytest.approx(1.0 / unit.sensor1_slope_v_per_deg, rel=0.005)
+    assert sc.redundant_scale_deg_per_v == pytest.approx(
+        1.0 / unit.sensor2_slope_v_per_deg, rel=0.005
+    )
+    assert sc.limp_home_deg == pytest.approx(unit.limp_home_deg, abs=0.05)
+    assert float(sc.redundant_angle_deg(sc.redundant_upper_v)) == pytest.approx(90.0)
+
+
+def test_step_methods_run_end_to_end_and_report_their_time():
+    run = calibrate(SimulatedThrottle("nominal", seed=2), "closed-loop")
+    assert {r.side for r in run.side_results} == {"lower", "upper"}
+    assert run.duration_ms == pytest.approx(
+        1e3 * (run.scaling_trace.duration_s + run.dead_zone_trace.duration_s) + run.return_samples
+    )
+    assert np.all(np.abs(run.dead_zone_trace.voltage_v) <= 12.0)
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason="issue 5 target not met yet: no method reaches 5 % on both sides in 300 ms",
+)
+@pytest.mark.parametrize("method", ["controller", "closed-loop", "open-loop"])
+def test_fast_calibration_target_on_the_nominal_unit(method):
+    unit = nominal_unit()
+    run = calibrate(SimulatedThrottle(unit, seed=2), method)
+    assert run.duration_ms <= 300.0
+    for r in run.side_results:
+        K, b = truth_fit(unit, r.range_deg)
+        assert r.K == pytest.approx(K, rel=0.05) and r.b_v == pytest.approx(b, rel=0.05)
