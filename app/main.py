@@ -21,7 +21,7 @@ from starlette.concurrency import run_in_threadpool
 from app import security
 from app.api import errors
 from app.api.middleware import RequestMetrics
-from app.api.routes import auth, live, parameter_sets, runs, service, units, users
+from app.api.routes import auth, jobs, live, parameter_sets, runs, service, traces, units, users
 from app.config import Settings
 from app.services import bootstrap
 from app.services import units as unit_services
@@ -97,7 +97,7 @@ def create_app(settings: Settings | None = None, *, store: Store | None = None) 
     )
     app.state.ctx = ctx
     errors.install(app)
-    for module in (auth, users, units, live, parameter_sets, runs, service):
+    for module in (auth, users, units, live, parameter_sets, runs, service, jobs, traces):
         _docstrings_as_summaries(module.router)
         app.include_router(module.router)
     app.add_middleware(RequestMetrics, metrics=ctx.metrics)
