@@ -1,0 +1,168 @@
+"""An end-of-line station cycle over ThrottleLab's REST API.
+
+register the unit → calibrate (when the server has the kind; else skipped) → identify →
+design → step battery → propose the result → approve it as a second user → export DCM.
+
+Run against a running server (``throttlelab serve --demo`` prints the demo accounts)::
+
+    python examples/end_of_line.py --base-url http://127.0.0.1:8000 \\
+        --engineer demo-engineer:PASSWORD --approver demo-admin:PASSWORD
+
+Exit code 0 when the cycle completed (the battery's score is reported, not judged);
+1 when a step of the cycle failed, with the server's answer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+
+class StationError(RuntimeError):
+    """A step of the cycle failed; the message holds the server's answer."""
+
+
+def _credentials(text: str, option: str) -> tuple[str, str]:
+    name, sep, password = text.partition(":")
+    if not sep or not name or not password:
+        raise argparse.ArgumentTypeError(f"{option}: expected NAME:PASSWORD")
+    return name, password
+
+
+class Station:
+    """A logged-in REST client of one station."""
+
+    def __init__(self, base_url: str, timeout_s: float = 60.0) -> None:
+        self.http = httpx.Client(base_url=base_url.rstrip("/"), timeout=timeout_s)
+
+    def login(self, name: str, password: str) -> dict[str, str]:
+        answer = self.http.post("/api/auth/login", json={"name": name, "password": password})
+        self._check(answer, f"login as {name}")
+        return {"Authorization": f"Bearer {answer.json()['access_token']}"}
+
+    @staticmethod
+    def _check(
+        answer: httpx.Response, what: str, expected: tuple[int, ...] = (200, 201, 202)
+    ) -> Any:
+        if answer.status_code not in expected:
+            raise StationError(f"{what}: HTTP {answer.status_code}: {answer.text[:500]}")
+        return answer.json() if "json" in answer.headers.get("content-type", "") else answer.text
+
+    def job(self, auth: dict[str, str], unit_id: int, kind: str, timeout_s: float = 900.0,
+            **inputs: Any) -> dict[str, Any]:  # fmt: skip
+        """Start a job and wait for it, printing its progress."""
+        started = self._check(
+            self.http.post(
+                f"/api/units/{unit_id}/jobs", json={"kind": kind, "inputs": inputs}, headers=auth
+            ),
+            f"start {kind}",
+        )
+        run_id = started["id"]
+        deadline = time.monotonic() + timeout_s
+        shown = -1.0
+        while time.monotonic() < deadline:
+            job = self._check(self.http.get(f"/api/jobs/{run_id}", headers=auth), f"{kind} job")
+            if job["status"] in ("done", "failed", "cancelled"):
+                if job["status"] != "done":
+                    raise StationError(f"{kind} job {run_id} {job['status']}: {job['error']}")
+                print(f"  {kind}: job {run_id} done")
+                return dict(job)
+            if job["progress_percent"] >= shown + 20:
+                shown = job["progress_percent"]
+                print(f"  {kind}: job {run_id} {job['status']} {shown:.0f} %")
+            time.sleep(0.5)
+        raise StationError(f"{kind} job {run_id} did not finish within {timeout_s} s")
+
+
+def run_cycle(args: argparse.Namespace) -> int:
+    station = Station(args.base_url)
+    eng = station.login(*args.engineer)
+    approver = station.login(*args.approver)
+    http, check = station.http, station._check
+    serial = args.serial or f"EOL-{int(time.time())}"
+    unit = check(
+        http.post(
+            "/api/units",
+            json={"serial": serial, "connection_settings": {"address": args.address}},
+            headers=eng,
+        ),
+        "register the unit",
+    )
+    unit_id = unit["id"]
+    print(f"unit {serial} registered as id {unit_id} (simulated, address {args.address})")
+
+    kinds = {k["name"] for k in check(http.get("/api/jobs/kinds", headers=eng), "job kinds")}
+    if "calibration" in kinds:
+        calibration = station.job(eng, unit_id, "calibration")
+        print(f"calibration: {calibration['metrics']}")
+    else:
+        print("calibration: this server has no calibration job kind yet; skipped "
+              "(the design uses the unit type's nominal sensor calibration)")  # fmt: skip
+
+    ident = station.job(eng, unit_id, "identification", prbs_samples=args.prbs_samples)
+    dz = ident["result"]["dead_zone"]
+    print(f"identification: b_u {dz['b_u_v']:.3f} V, b_l {dz['b_l_v']:.3f} V, "
+          f"limp-home {dz['limp_home_deg']:.2f} deg")  # fmt: skip
+    design = station.job(eng, unit_id, "design", identification_run_id=ident["id"])
+    for region in ("above", "below"):
+        poles = design["metrics"][region]["closed_loop_poles"]
+        print(f"design {region}: slowest closed-loop pole |z| = {abs(complex(*poles[0])):.4f}")
+    battery = station.job(eng, unit_id, "battery", source_run_id=design["id"])
+    m = battery["metrics"]
+    print(f"battery: passed {m['passed']} of {m['total']} steps (SPEC §2), "
+          f"groups {m['groups_passed']}")  # fmt: skip
+
+    proposed = http.post(f"/api/runs/{battery['id']}/propose",
+                         json={"comment": f"end-of-line {serial}"}, headers=eng)  # fmt: skip
+    ps = check(proposed, "propose the battery's result")
+    print(f"proposed parameter set {ps['id']} version {ps['version']} ({ps['content_hash'][:12]})")
+    review = {**approver, "If-Match": proposed.headers["etag"]}
+    approved = check(
+        http.post(
+            f"/api/parameter-sets/{ps['id']}/approve",
+            json={"comment": "end-of-line review"},
+            headers=review,
+        ),
+        "approve as the second user",
+    )
+    print(f"approved by {approved['approved_by']}")
+    dcm = check(http.get(f"/api/parameter-sets/{ps['id']}/export/dcm", headers=eng), "export DCM")
+    out = Path(args.out_dir) / f"{serial}-v{ps['version']}.dcm"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(dcm if isinstance(dcm, str) else str(dcm), encoding="utf-8")
+    print(f"exported DCM: {out}")
+    print("station cycle complete")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--base-url", default="http://127.0.0.1:8000")
+    parser.add_argument(
+        "--engineer",
+        required=True,
+        type=lambda t: _credentials(t, "--engineer"),
+        help="NAME:PASSWORD",
+    )
+    parser.add_argument("--approver", required=True,
+                        type=lambda t: _credentials(t, "--approver"),
+                        help="NAME:PASSWORD of a second engineer or an admin")  # fmt: skip
+    parser.add_argument("--serial", help="unit serial (default EOL-<unix time>)")
+    parser.add_argument("--address", default="nominal", help="nominal or spread:SEED:INDEX")
+    parser.add_argument("--prbs-samples", type=int, default=20000)
+    parser.add_argument("--out-dir", default=".", help="where the DCM file goes")
+    args = parser.parse_args(argv)
+    try:
+        return run_cycle(args)
+    except (StationError, httpx.HTTPError) as exc:
+        print(f"station cycle failed: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
