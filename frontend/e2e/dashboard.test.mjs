@@ -1,0 +1,241 @@
+// End-to-end: the built dashboard served by a real backend (temporary SQLite, simulated
+// unit), driven in Debian's headless chromium through playwright-core.
+import assert from "node:assert/strict";
+import { mkdirSync, readFileSync } from "node:fs";
+import { dirname, join } from "node:path";
+import { after, before, test } from "node:test";
+import { fileURLToPath } from "node:url";
+import { chromium } from "playwright-core";
+import { apiAs, startBackend } from "./backend.mjs";
+
+const here = dirname(fileURLToPath(import.meta.url));
+const BIN = process.env.THROTTLELAB_BIN ?? join(here, "../../.venv/bin/throttlelab");
+const ARTIFACTS = process.env.ARTIFACTS ?? join(here, "../../test-artifacts/frontend");
+const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
+const SERIAL = "E2E-0001";
+mkdirSync(ARTIFACTS, { recursive: true });
+
+let backend;
+let browser;
+let page;
+let shot = 0;
+
+async function screenshot(name) {
+  shot += 1;
+  await page.waitForTimeout(150);
+  await page.screenshot({ path: join(ARTIFACTS, `${String(shot).padStart(2, "0")}-${name}.png`), fullPage: true });
+}
+
+async function login(role) {
+  if (await page.getByTestId("logout").isVisible().catch(() => false)) await page.getByTestId("logout").click();
+  const u = backend.users[role];
+  await page.locator("input[name=user]").fill(u.name);
+  await page.locator("input[name=password]").fill(u.password);
+  await page.getByTestId("login-submit").click();
+  await page.getByTestId("whoami").filter({ hasText: role }).waitFor();
+}
+
+async function go(name) {
+  await page.getByTestId(`nav-${name}`).click();
+}
+
+async function readout(name) {
+  const t = await page.getByTestId(`readout-${name}`).textContent();
+  return Number(t);
+}
+
+async function until(what, fn, timeoutMs = 20000) {
+  const end = Date.now() + timeoutMs;
+  let last;
+  while (Date.now() < end) {
+    try {
+      last = await fn();
+      if (last) return last;
+    } catch (e) {
+      last = e;
+    }
+    await page.waitForTimeout(200);
+  }
+  await screenshot(`timeout-${what.replace(/\W+/g, "-")}`);
+  throw new Error(`timed out waiting for ${what} (last: ${last})`);
+}
+
+before(async () => {
+  backend = await startBackend({ bin: BIN });
+  browser = await chromium.launch({
+    executablePath: CHROMIUM,
+    args: [
+      "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+      "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    ],
+  });
+  const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
+  page = await context.newPage();
+  page.on("pageerror", (e) => console.error("page error:", e.message));
+  await page.goto(backend.url);
+});
+
+after(async () => {
+  await browser?.close();
+  await backend?.stop();
+});
+
+test("dashboard: live loop, a job with progress, propose, review, export, roles", async (t) => {
+  await t.test("operator logs in; registering a unit is disabled with the reason", async () => {
+    await page.locator("input[name=user]").waitFor();
+    await screenshot("login");
+    await page.getByTestId("login-submit").click();
+    assert.match(await page.getByTestId("login-error").textContent(), /required/);
+    await login("operator");
+    const gate = page.getByTestId("register-submit").locator("..");
+    assert.match(await gate.getAttribute("title"), /needs the engineer role/);
+    assert.equal(await page.getByTestId("register-submit").isDisabled(), true);
+    await screenshot("units-operator");
+  });
+
+  await t.test("admin registers a simulated unit and connects it", async () => {
+    await login("admin");
+    await page.locator("input[name=serial]").fill("bad serial");
+    await page.getByTestId("register-submit").click();
+    assert.match(await page.getByTestId("register-error").textContent(), /serial/);
+    await page.locator("input[name=serial]").fill(SERIAL);
+    await page.getByTestId("register-submit").click();
+    await page.getByTestId(`unit-row-${SERIAL}`).waitFor();
+    await page.getByTestId(`connect-${SERIAL}`).click();
+    await page.getByTestId(`unit-row-${SERIAL}`).getByText("connected", { exact: true }).waitFor({ timeout: 30000 });
+    await screenshot("units-registered");
+  });
+
+  // An approved baseline (v1) to diff against, seeded through the API.
+  const admin = await apiAs(backend.url, backend.users.admin);
+  const engineer = await apiAs(backend.url, backend.users.engineer);
+  const units = (await admin("GET", "/api/units")).data;
+  const unitId = units.find((u) => u.serial === SERIAL).id;
+  const baseline = JSON.parse(readFileSync(join(here, "baseline-content.json"), "utf8"));
+  const v1 = await admin("POST", `/api/units/${unitId}/parameter-sets`, { content: baseline, comment: "e2e baseline" });
+  assert.equal(v1.status, 201, JSON.stringify(v1.data));
+  const ok1 = await engineer("POST", `/api/parameter-sets/${v1.data.id}/approve`, { comment: "baseline" }, { "If-Match": v1.data.etag });
+  assert.equal(ok1.status, 200, JSON.stringify(ok1.data));
+
+  await t.test("operator closes the loop, steps, and sees reference and angle follow", async () => {
+    await login("operator");
+    await page.getByTestId("unit-select").selectOption({ label: SERIAL });
+    await go("live");
+    await until("telemetry", async () => (await page.getByTestId("ws-state").textContent()) === "live", 30000);
+    await page.getByTestId("mode-closed_loop").click();
+    await until("closed loop", async () => /closed_loop/.test(await page.getByTestId("mode-now").textContent()));
+    await page.getByTestId("reference-input").fill("95");
+    await page.getByTestId("reference-go").click();
+    assert.match(await page.getByTestId("reference-error").textContent(), /-0.5…90/);
+    await page.getByTestId("reference-input").fill("30");
+    await page.getByTestId("reference-go").click();
+    await until("reference 30°", async () => Math.abs((await readout("reference_deg")) - 30) < 1e-6);
+    await until("angle near 30°", async () => Math.abs((await readout("sensor1_deg")) - 30) < 1.5);
+    await page.waitForTimeout(600);
+    await screenshot("live-30deg");
+    await page.getByTestId("step-large").click(); // 30 → 60
+    await until("reference 60°", async () => Math.abs((await readout("reference_deg")) - 60) < 1e-6);
+    await until("angle near 60°", async () => Math.abs((await readout("sensor1_deg")) - 60) < 1.5);
+    await page.waitForTimeout(1200);
+    const p99 = await page.getByTestId("lateness-p99").textContent();
+    assert.match(p99, /ms/);
+    await screenshot("live-step-60deg");
+    await page.getByTestId("mode-off").click();
+  });
+
+  await t.test("operator runs a job and watches its progress reach 100 %", async () => {
+    await go("calibrate");
+    await page.waitForTimeout(500);
+    const calibration = !(await page.getByTestId("not-available").isVisible().catch(() => false));
+    await screenshot("calibrate");
+    if (!calibration) {
+      // No calibration job on this server yet: the battery is the long job with progress.
+      await go("design");
+      await page.getByText("Step battery").waitFor();
+      const panel = page.locator(".card", { hasText: "Step battery" });
+      await panel.locator("label.inline", { hasText: "through" }).locator("input").check();
+      await panel.getByTestId("job-start").click();
+    } else {
+      await page.getByTestId("job-start").click();
+    }
+    const panel = page.locator(".card", { has: page.getByTestId("job") }).first();
+    const seen = new Set();
+    await until("the job to finish", async () => {
+      seen.add(await panel.getByRole("progressbar").getAttribute("aria-valuenow"));
+      const s = await panel.getByTestId("job-status").textContent();
+      if (s === "failed") throw new Error(await panel.textContent());
+      return s === "done";
+    }, 120000);
+    assert.equal(await panel.getByRole("progressbar").getAttribute("aria-valuenow"), "100");
+    const canPropose = panel.getByTestId("job-propose");
+    if (await canPropose.count()) assert.equal(await canPropose.isDisabled(), true); // operator
+    if (!calibration) {
+      await panel.getByTestId("battery-table").waitFor();
+      await page.getByTestId("envelope-plot").first().waitFor();
+    }
+    await page.waitForTimeout(500);
+    await screenshot(calibration ? "calibrate-done" : "battery-done");
+    console.log(`progress values seen: ${[...seen].join(", ")}`);
+  });
+
+  await go("identify");
+  await page.waitForTimeout(400);
+  await screenshot("identify");
+  await go("analysis");
+  await page.waitForTimeout(400);
+  await screenshot("analysis");
+
+  await t.test("admin proposes an edited set", async () => {
+    await login("admin");
+    await go("sets");
+    await page.getByTestId("propose-form").waitFor();
+    await page.getByTestId("edit-dead_zone.b_u_v").fill("-1");
+    await page.getByTestId("propose").click();
+    assert.match(await page.getByTestId("propose-error").textContent(), /b_u/);
+    await page.getByTestId("edit-dead_zone.b_u_v").fill("1.1");
+    await page.getByTestId("propose-comment").fill("b_u from the bench");
+    await page.getByTestId("propose").click();
+    await page.getByTestId("propose-note").filter({ hasText: "proposed v2" }).waitFor();
+    // its own proposal: review disabled with the reason
+    await page.getByTestId("set-row-v2").click();
+    assert.match(await page.getByTestId("approve").locator("..").getAttribute("title"), /you proposed/);
+    await screenshot("sets-admin-proposed");
+  });
+
+  await t.test("engineer sees the diff, approves with a comment, exports DCM", async () => {
+    await login("engineer");
+    await go("sets");
+    await page.getByTestId("set-row-v2").click();
+    const row = page.getByTestId("diff-dead_zone.b_u_v");
+    await row.waitFor();
+    assert.match(await row.textContent(), /1\.05.*1\.1/);
+    await page.getByTestId("approve").click();
+    assert.match(await page.getByTestId("review-error").textContent(), /comment is required/);
+    await screenshot("sets-engineer-diff");
+    await page.getByTestId("review-comment").fill("bench data checked");
+    await page.getByTestId("approve").click();
+    await page.getByTestId("set-note").filter({ hasText: "v2 approved" }).waitFor();
+    const [download] = await Promise.all([page.waitForEvent("download"), page.getByTestId("export-dcm").click()]);
+    const file = join(ARTIFACTS, download.suggestedFilename());
+    await download.saveAs(file);
+    const dcm = readFileSync(file, "utf8");
+    assert.match(dcm, /KONSERVIERUNG_FORMAT|FESTWERT/);
+    assert.match(dcm, /1\.1/);
+    await screenshot("sets-engineer-approved");
+  });
+
+  await t.test("operator cannot approve (disabled with the reason; the API says 403)", async () => {
+    const operator = await apiAs(backend.url, backend.users.operator);
+    const v3 = await admin("POST", `/api/units/${unitId}/parameter-sets`, { content: baseline, comment: "revert" });
+    assert.equal(v3.status, 201);
+    await login("operator");
+    await go("sets");
+    await page.getByTestId("set-row-v3").click();
+    await page.getByTestId("approve").waitFor();
+    assert.equal(await page.getByTestId("approve").isDisabled(), true);
+    assert.match(await page.getByTestId("approve").locator("..").getAttribute("title"), /needs the engineer role/);
+    const r = await operator("POST", `/api/parameter-sets/${v3.data.id}/approve`, { comment: "x" }, { "If-Match": v3.data.etag });
+    assert.equal(r.status, 403);
+    await screenshot("sets-operator");
+  });
+});

@@ -1,0 +1,34 @@
+import { useMemo } from "react";
+import type { AlignedData, Options } from "uplot";
+import { envelopePolylines, specEnvelope, violations } from "../lib/envelope";
+import { Plot } from "./Plot";
+
+/** One step's response drawn inside the SPEC §2 envelope (thesis Fig. 2). */
+export function EnvelopePlot({ fromDeg, toDeg, t_s, angleDeg, title }: {
+  fromDeg: number; toDeg: number; t_s: number[]; angleDeg: number[]; title: string;
+}) {
+  const env = useMemo(() => specEnvelope(fromDeg, toDeg), [fromDeg, toDeg]);
+  const bad = useMemo(() => violations(env, t_s, angleDeg).length, [env, t_s, angleDeg]);
+  const data = useMemo(() => {
+    const { xs, lo, hi } = envelopePolylines(env, 401);
+    // Put the response on the envelope's 1 ms grid (both are 1 kHz).
+    const y = xs.map((t) => {
+      const k = Math.round(t * 1000);
+      return k < angleDeg.length ? angleDeg[k] : null;
+    });
+    return [xs, lo, hi, y] as AlignedData;
+  }, [env, angleDeg]);
+  const options: Omit<Options, "width" | "height"> = {
+    title: `${title} ${bad ? `— ${bad} samples outside` : "— inside"}`,
+    scales: { x: { time: false } },
+    series: [
+      { label: "t [s]" },
+      { label: "lower", stroke: "#ef4444", width: 1, dash: [4, 3] },
+      { label: "upper", stroke: "#ef4444", width: 1, dash: [4, 3] },
+      { label: "angle [°]", stroke: bad ? "#f97316" : "#22c55e", width: 2 },
+    ],
+    axes: [{ stroke: "#9aa4b2", grid: { stroke: "#2a3140" } }, { stroke: "#9aa4b2", grid: { stroke: "#2a3140" } }],
+    legend: { show: false },
+  };
+  return <Plot options={options} data={data} height={150} testId="envelope-plot" />;
+}

@@ -1,0 +1,277 @@
+import { useCallback, useEffect, useRef, useState, type ReactNode } from "react";
+import { api, must, rawJson, type Run, type Unit } from "../api/client";
+import { useOpenApi } from "../api/capabilities";
+import { Card, ErrorNote, NotAvailable, Progress, RoleButton } from "./ui";
+
+export interface JobKind {
+  name: string;
+  summary: string;
+  target: string;
+  inputs_schema: {
+    properties?: Record<string, JsonSchema>;
+    required?: string[];
+  };
+}
+interface JsonSchema {
+  type?: string;
+  enum?: unknown[];
+  anyOf?: JsonSchema[];
+  items?: JsonSchema;
+  default?: unknown;
+  description?: string;
+  minimum?: number;
+  maximum?: number;
+  const?: unknown;
+}
+
+/** The job kinds the server runs (GET /api/jobs/kinds), or null when it has no jobs. */
+export function useJobKinds() {
+  const { spec, error } = useOpenApi();
+  const [kinds, setKinds] = useState<JobKind[] | null>(null);
+  const [kindsError, setKindsError] = useState<string | null>(null);
+  const available = spec ? Boolean(spec.paths["/api/jobs/kinds"] && spec.paths["/api/units/{unit_id}/jobs"]) : null;
+  useEffect(() => {
+    if (available) rawJson<JobKind[]>("GET", "/api/jobs/kinds").then(setKinds, (e: Error) => setKindsError(e.message));
+  }, [available]);
+  return { available, kinds, error: error ?? kindsError };
+}
+
+function flat(schema: JsonSchema): JsonSchema {
+  // pydantic writes `x: T | None` as anyOf [T, null]
+  if (schema.anyOf) {
+    const real = schema.anyOf.find((s) => s.type !== "null");
+    return { ...real, default: schema.default, description: schema.description };
+  }
+  return schema;
+}
+
+/** A form for a kind's inputs, from its JSON schema; values are sent as typed JSON. */
+function InputsForm({ kind, values, onChange, fixed }: {
+  kind: JobKind;
+  values: Record<string, unknown>;
+  onChange(v: Record<string, unknown>): void;
+  fixed?: Record<string, unknown>;
+}) {
+  const props = kind.inputs_schema.properties ?? {};
+  return (
+    <div className="row wrap">
+      {Object.entries(props)
+        .filter(([name]) => !(fixed && name in fixed))
+        .map(([name, raw]) => {
+          const s = flat(raw);
+          const v = values[name];
+          const set = (x: unknown) => onChange({ ...values, [name]: x });
+          let input: ReactNode;
+          if (s.enum) {
+            input = (
+              <select value={v === undefined ? "" : String(v)} onChange={(e) => set(e.target.value === "" ? undefined : e.target.value)} data-testid={`input-${name}`}>
+                <option value="">default{s.default != null ? ` (${String(s.default)})` : ""}</option>
+                {s.enum.map((o) => <option key={String(o)} value={String(o)}>{String(o)}</option>)}
+              </select>
+            );
+          } else if (s.type === "boolean") {
+            input = <input type="checkbox" checked={Boolean(v ?? s.default)} onChange={(e) => set(e.target.checked)} />;
+          } else if (s.type === "array" && s.items?.enum) {
+            const cur = (v as unknown[] | undefined) ?? [];
+            input = (
+              <span className="checks">
+                {s.items.enum.map((o) => (
+                  <label key={String(o)} className="inline">
+                    <input type="checkbox" checked={cur.includes(o)} onChange={(e) => {
+                      const next = e.target.checked ? [...cur, o] : cur.filter((x) => x !== o);
+                      set(next.length ? next : undefined);
+                    }} />
+                    {String(o)}
+                  </label>
+                ))}
+              </span>
+            );
+          } else if (s.type === "integer" || s.type === "number") {
+            input = (
+              <input size={8} value={v === undefined ? "" : String(v)} placeholder={s.default != null ? String(s.default) : ""}
+                onChange={(e) => set(e.target.value.trim() === "" ? undefined : Number(e.target.value))} data-testid={`input-${name}`} />
+            );
+          } else {
+            input = (
+              <input size={16} value={v === undefined ? "" : typeof v === "string" ? v : JSON.stringify(v)} placeholder={s.type === "object" ? "JSON" : ""}
+                onChange={(e) => {
+                  const t = e.target.value;
+                  if (s.type !== "object") return set(t || undefined);
+                  try { set(t.trim() ? JSON.parse(t) : undefined); } catch { set(t); }
+                }} />
+            );
+          }
+          return (
+            <label key={name} title={s.description}>
+              {name}
+              {input}
+            </label>
+          );
+        })}
+    </div>
+  );
+}
+
+/**
+ * Start a job of one of `kindNames` on the unit, follow its progress, cancel it, show its
+ * result via `render`, and propose it as a parameter set.
+ */
+export function JobPanel({ unit, kindNames, title, fixed, render, onDone }: {
+  unit: Unit | null;
+  kindNames: string[];
+  title: string;
+  fixed?: Record<string, unknown>;
+  render?: (run: Run) => ReactNode;
+  onDone?: (run: Run) => void;
+}) {
+  const { available, kinds, error } = useJobKinds();
+  const [kindName, setKindName] = useState<string | null>(null);
+  const [inputs, setInputs] = useState<Record<string, unknown>>({});
+  const [run, setRun] = useState<Run | null>(null);
+  const [errors, setErrors] = useState<Record<string, string | null>>({});
+  const [proposed, setProposed] = useState<string | null>(null);
+  const timer = useRef<ReturnType<typeof setInterval> | undefined>(undefined);
+  const offered = (kinds ?? []).filter((k) => kindNames.includes(k.name));
+  const kind = offered.find((k) => k.name === kindName) ?? offered[0];
+
+  const follow = useCallback((id: number) => {
+    clearInterval(timer.current);
+    timer.current = setInterval(async () => {
+      try {
+        const r = await rawJson<Run>("GET", `/api/jobs/${id}`);
+        setRun(r);
+        if (!["queued", "running"].includes(r.status)) {
+          clearInterval(timer.current);
+          if (r.status === "done") onDone?.(r);
+        }
+      } catch (e) {
+        setErrors({ poll: (e as Error).message });
+      }
+    }, 400);
+  }, [onDone]);
+
+  useEffect(() => () => clearInterval(timer.current), []);
+
+  // Show the unit's latest job of these kinds when the page opens.
+  useEffect(() => {
+    if (!unit || !available) return;
+    must(api.GET("/api/runs", { params: { query: { unit_id: unit.id } } })).then((list) => {
+      const latest = list.find((r) => kindNames.includes(r.kind));
+      if (latest) {
+        setRun(latest);
+        if (["queued", "running"].includes(latest.status)) follow(latest.id);
+      }
+    }, () => {});
+    // eslint-disable-next-line react-hooks/exhaustive-deps
+  }, [unit?.id, available]);
+
+  if (available === false) return <Card title={title}><NotAvailable what={title} looked="POST /api/units/{unit_id}/jobs or GET /api/jobs/kinds" /></Card>;
+  if (!unit) return <Card title={title}><p className="muted">Pick a unit first.</p></Card>;
+  if (kinds && !offered.length) {
+    return <Card title={title}><NotAvailable what={title} looked={`job kind ${kindNames.map((k) => `"${k}"`).join(" or ")} in GET /api/jobs/kinds`} /></Card>;
+  }
+
+  async function start() {
+    if (!kind || !unit) return;
+    setErrors({});
+    setProposed(null);
+    try {
+      const body = { kind: kind.name, inputs: { ...inputs, ...fixed } };
+      const r = await rawJson<Run>("POST", `/api/units/${unit.id}/jobs`, body);
+      setRun(r);
+      follow(r.id);
+    } catch (e) {
+      setErrors({ start: (e as Error).message });
+    }
+  }
+  async function cancel() {
+    if (!run) return;
+    try {
+      setRun(await rawJson<Run>("POST", `/api/jobs/${run.id}/cancel`));
+      clearInterval(timer.current);
+    } catch (e) {
+      setErrors({ cancel: (e as Error).message });
+    }
+  }
+  async function propose() {
+    if (!run) return;
+    try {
+      const s = await must(api.POST("/api/runs/{run_id}/propose", { params: { path: { run_id: run.id } }, body: { comment: `${run.kind} run #${run.id}` } }));
+      setProposed(`proposed as v${s.version} — review it on the Parameter sets page`);
+      setErrors({});
+    } catch (e) {
+      setErrors({ propose: (e as Error).message });
+    }
+  }
+  const busy = run !== null && ["queued", "running"].includes(run.status);
+
+  return (
+    <Card title={title} right={<ErrorNote error={error} />}>
+      {!kinds ? <p className="muted">loading job kinds…</p> : kind && (
+        <>
+          <div className="row wrap">
+            {offered.length > 1 && (
+              <label>
+                Kind
+                <select value={kind.name} onChange={(e) => { setKindName(e.target.value); setInputs({}); }}>
+                  {offered.map((k) => <option key={k.name} value={k.name}>{k.name}</option>)}
+                </select>
+              </label>
+            )}
+            <span className="muted">{kind.summary} <i>({kind.target})</i></span>
+          </div>
+          <InputsForm kind={kind} values={inputs} onChange={setInputs} fixed={fixed} />
+          <div className="row">
+            <RoleButton action="run.create" onClick={start} reason={busy ? "a job is running on this unit" : null} data-testid="job-start">
+              Start {kind.name}
+            </RoleButton>
+            <RoleButton action="run.cancel" className="danger" onClick={cancel} reason={busy ? null : "nothing is running"} data-testid="job-cancel">
+              Cancel
+            </RoleButton>
+            <ErrorNote error={errors.start ?? errors.cancel ?? errors.poll} testId="job-error" />
+          </div>
+        </>
+      )}
+      {run && (
+        <div className="job" data-testid="job">
+          <div className="row">
+            <span>
+              #{run.id} {run.kind}: <b data-testid="job-status">{run.status}</b>
+            </span>
+            <div className="grow"><Progress percent={run.status === "done" ? 100 : run.progress_percent} /></div>
+          </div>
+          {run.error && <ErrorNote error={run.error} />}
+          {run.status === "done" && (
+            <>
+              {render?.(run)}
+              {run.result && (
+                <div className="row">
+                  <RoleButton action="parameter_set.propose" onClick={propose} data-testid="job-propose">
+                    Propose as a parameter set
+                  </RoleButton>
+                  <ErrorNote error={errors.propose} testId="propose-run-error" />
+                  {proposed && <span className="ok" data-testid="job-proposed">{proposed}</span>}
+                </div>
+              )}
+            </>
+          )}
+        </div>
+      )}
+    </Card>
+  );
+}
+
+/** Key/value rendering of a JSON object (nested one level), for metrics. */
+export function KeyValues({ data, testId }: { data: Record<string, unknown> | null | undefined; testId?: string }) {
+  if (!data) return null;
+  const fmt = (v: unknown) => (typeof v === "number" ? Number(v.toPrecision(5)).toString() : typeof v === "object" ? JSON.stringify(v) : String(v));
+  return (
+    <table className="kv small" data-testid={testId}>
+      <tbody>
+        {Object.entries(data).map(([k, v]) => (
+          <tr key={k}><th>{k}</th><td className="clip">{fmt(v)}</td></tr>
+        ))}
+      </tbody>
+    </table>
+  );
+}

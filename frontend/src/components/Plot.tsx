@@ -1,0 +1,41 @@
+import { useEffect, useRef } from "react";
+import uPlot, { type AlignedData, type Options } from "uplot";
+import "uplot/dist/uPlot.min.css";
+
+/** A uPlot chart that follows its container's width; `data` updates redraw in place. */
+export function Plot({
+  options,
+  data,
+  height = 260,
+  testId,
+}: {
+  options: Omit<Options, "width" | "height">;
+  data: AlignedData;
+  height?: number;
+  testId?: string;
+}) {
+  const box = useRef<HTMLDivElement>(null);
+  const chart = useRef<uPlot | null>(null);
+  const optionsKey = JSON.stringify(options, (_k, v) => (typeof v === "function" ? String(v) : v));
+
+  useEffect(() => {
+    const el = box.current;
+    if (!el) return;
+    const u = new uPlot({ ...options, width: Math.max(200, el.clientWidth), height } as Options, data, el);
+    chart.current = u;
+    const ro = new ResizeObserver(() => u.setSize({ width: Math.max(200, el.clientWidth), height }));
+    ro.observe(el);
+    return () => {
+      ro.disconnect();
+      u.destroy();
+      chart.current = null;
+    };
+    // eslint-disable-next-line react-hooks/exhaustive-deps
+  }, [optionsKey, height]);
+
+  useEffect(() => {
+    chart.current?.setData(data);
+  }, [data]);
+
+  return <div ref={box} className="plot" data-testid={testId} />;
+}

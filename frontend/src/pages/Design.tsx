@@ -1,0 +1,163 @@
+import { useEffect, useState } from "react";
+import { getToken, type Run, type Unit } from "../api/client";
+import { EnvelopePlot } from "../components/Envelope";
+import { JobPanel, KeyValues } from "../components/Jobs";
+import { Card, ErrorNote } from "../components/ui";
+import { parseNumericCsv } from "../lib/csv";
+import { DEG_PER_PERCENT, settlingBandDeg, stepTimeLimitS } from "../lib/envelope";
+
+interface BatteryStep {
+  group: string;
+  from_deg: number;
+  to_deg: number;
+  delay_ms: number | null;
+  step_time_ms: number | null;
+  overshoot_pct: number;
+  settling_ms: number | null;
+  ss_error_pct: number;
+  pass: boolean;
+  fails: { item: string }[];
+}
+
+/** The limit beside each figure (SPEC §2), for a step of Δ degrees. */
+function limits(delta: number) {
+  return {
+    delay_ms: ["≤", 20],
+    step_time_ms: ["≤", stepTimeLimitS(delta) * 1000],
+    overshoot_pct: ["≤", 5],
+    settling_ms: ["≤", 200],
+    ss_error_pct: ["<", 0.1],
+  } as const;
+}
+const ITEMS = [
+  ["delay_ms", "delay [ms]", "delay"],
+  ["step_time_ms", "step time [ms]", "step_time"],
+  ["overshoot_pct", "overshoot [%]", "overshoot"],
+  ["settling_ms", "settling [ms]", "settling"],
+  ["ss_error_pct", "ss error [%angle]", "ss_error"],
+] as const;
+
+function BatteryTable({ steps }: { steps: BatteryStep[] }) {
+  return (
+    <table className="table compact battery" data-testid="battery-table">
+      <thead>
+        <tr>
+          <th>group</th><th>step</th>
+          {ITEMS.map(([, label]) => <th key={label}>{label}</th>)}
+          <th>result</th>
+        </tr>
+      </thead>
+      <tbody>
+        {steps.map((s, i) => {
+          const lim = limits(s.to_deg - s.from_deg);
+          const failed = new Set(s.fails.map((f) => f.item));
+          return (
+            <tr key={i} className={s.pass ? "pass" : "fail"}>
+              <td>{s.group}</td>
+              <td>{s.from_deg}→{s.to_deg}°</td>
+              {ITEMS.map(([key, , item]) => {
+                const v = s[key];
+                const bad = failed.has(item) || failed.has(key);
+                return (
+                  <td key={key} className={bad ? "cell-fail" : "cell-pass"}>
+                    {v == null ? "never" : Number(v).toFixed(key === "ss_error_pct" ? 3 : 1)}
+                    <span className="limit"> {lim[key][0]} {lim[key][1]}</span>
+                  </td>
+                );
+              })}
+              <td>{s.pass ? "pass" : "FAIL"}</td>
+            </tr>
+          );
+        })}
+      </tbody>
+    </table>
+  );
+}
+
+/** Each battery step's window from the run's trace (CSV), drawn in its envelope. */
+function BatteryEnvelopes({ run, steps }: { run: Run; steps: BatteryStep[] }) {
+  const [trace, setTrace] = useState<Record<string, Float64Array> | null>(null);
+  const [error, setError] = useState<string | null>(null);
+  useEffect(() => {
+    if (!run.has_trace) return;
+    fetch(`/api/runs/${run.id}/trace?format=csv`, { headers: { Authorization: `Bearer ${getToken()}` } })
+      .then(async (r) => {
+        if (!r.ok) throw new Error(`trace: ${r.status} ${await r.text()}`);
+        setTrace(parseNumericCsv(await r.text()));
+      })
+      .catch((e: Error) => setError(e.message));
+  }, [run.id, run.has_trace]);
+  if (!run.has_trace) return <p className="muted">This run has no trace to draw.</p>;
+  if (error) return <ErrorNote error={error} />;
+  if (!trace) return <p className="muted">loading the trace…</p>;
+  const idx = trace.step_index;
+  const y = trace.sensor1_deg ?? trace.angle_deg;
+  const ref = trace.reference_deg;
+  if (!idx || !y || !ref) return <ErrorNote error="the trace lacks step_index, sensor1_deg or reference_deg" />;
+  return (
+    <div className="envelopes">
+      {steps.map((s, i) => {
+        // the step window starts where this step's reference first equals its target
+        let k0 = -1;
+        for (let k = 0; k < idx.length; k++) if (idx[k] === i && ref[k] === s.to_deg) { k0 = k; break; }
+        if (k0 < 0) return null;
+        const t: number[] = [];
+        const a: number[] = [];
+        for (let k = k0; k < idx.length && idx[k] === i; k++) {
+          t.push((k - k0) / 1000);
+          a.push(y[k]);
+        }
+        return <EnvelopePlot key={i} fromDeg={s.from_deg} toDeg={s.to_deg} t_s={t} angleDeg={a} title={`${s.group} ${s.from_deg}→${s.to_deg}°`} />;
+      })}
+    </div>
+  );
+}
+
+function BatteryResult({ run }: { run: Run }) {
+  const battery = ((run.result as any)?.evidence?.battery ?? null) as { steps?: BatteryStep[] } | null;
+  const steps = battery?.steps ?? [];
+  return (
+    <div data-testid="battery-result">
+      <KeyValues data={run.metrics} />
+      <p className="muted small">
+        Limits (SPEC §2): delay ≤ 20 ms to 10 %; step time 10→90 % ≤ 20/40/60 ms for |Δ| &lt; 3, 3…10, &gt; 10 %angle;
+        overshoot ≤ 5 %; settling ≤ 200 ms into ±max(2 % of |Δ|, {(0.1 * DEG_PER_PERCENT).toFixed(2)}°)
+        (e.g. ±{settlingBandDeg(6).toFixed(2)}° for 6°); steady-state error &lt; 0.10 %angle.
+      </p>
+      {steps.length > 0 && <BatteryTable steps={steps} />}
+      {steps.length > 0 && <BatteryEnvelopes run={run} steps={steps} />}
+    </div>
+  );
+}
+
+function DesignResult({ run }: { run: Run }) {
+  const m = (run.metrics ?? {}) as Record<string, any>;
+  return (
+    <div data-testid="design-result">
+      {["above", "below"].map((side) =>
+        m[side] ? (
+          <div key={side}>
+            <h3>{side}</h3>
+            <KeyValues data={m[side]} />
+          </div>
+        ) : null,
+      )}
+    </div>
+  );
+}
+
+export function DesignPage({ unit }: { unit: Unit | null }) {
+  return (
+    <div className="page">
+      <JobPanel unit={unit} title="Controller design (LQG above / below)" kindNames={["design"]} render={(run) => <DesignResult run={run} />} />
+      <JobPanel unit={unit} title="Step battery (SPEC §3)" kindNames={["battery"]} render={(run) => <BatteryResult run={run} />} />
+      <Card title="Weights, loop Bode and Nyquist">
+        <p className="muted">
+          Weights are entered as the design job's <code>weights</code> input (JSON per region); the resulting poles are
+          listed with the design result. Loop Bode / Nyquist plots need the loop transfer function, which the design
+          job does not return yet.
+        </p>
+      </Card>
+    </div>
+  );
+}
