@@ -11,8 +11,8 @@ feed-forward through the model's steady state, feedback of the observer's
 input-disturbance estimate (which is the integral action that breaks friction),
 clamping anti-windup and soft compensation over ±0.6° (the overlap band: inside it the
 compensation follows the springs' falling torque instead of jumping). On the nominal
-unit it passes 11 of the 16 battery steps (every "above" step); the misses are small
-steps near the dead-zone below it (see issue 3's notes).
+unit it passes 13 of the 16 battery steps; the misses are steps through the dead-zone
+(see issue 3's notes).
 """
 
 from __future__ import annotations
@@ -41,23 +41,34 @@ def thesis_law(dead_zone: DeadZone, **config: object) -> ControlLaw:
     return ControlLaw(above, below, dead_zone, cfg)
 
 
+# weights per region on the physical states [θ (rad), ω (rad/s), i (A), ∫e (deg·s)] and
+# the observer's [θ, ω, i, disturbance (V)] process noise; measurement noise 3e-4 deg²
+# (σ ≈ 0.017°). Below the dead-zone the friction is 7 times larger: its velocity weight
+# and its disturbance observer are stronger there.
+TUNED_WEIGHTS = {
+    "above": {"theta": 4.0, "omega": 2e-4, "integral": 0.01, "disturbance": 1.0},
+    "below": {"theta": 4.0, "omega": 4e-4, "integral": 0.01, "disturbance": 3.0},
+}
+
+
 def tuned_designs(
     unit: UnitParams, temperature_c: float | None = None, offset_deg: float = 2.5
 ) -> tuple[LqgDesign, LqgDesign]:
     """LQG designs on the unit's linearisation ``offset_deg`` above and below limp-home."""
     out = []
-    for off in (offset_deg, -offset_deg):
+    for region, off in (("above", offset_deg), ("below", -offset_deg)):
+        w = TUNED_WEIGHTS[region]
         lin = linearize_discrete(unit, unit.limp_home_deg + off, 1e-3, temperature_c)
         model = make_model(lin.A, lin.B, lin.C, 0.0, 1e-3)
         ctrl = ControllerWeights.make(
-            Q1=[4.0 * _R2D**2, 2e-4 * _R2D**2, 0.0, 0.01],
+            Q1=[w["theta"] * _R2D**2, w["omega"] * _R2D**2, 0.0, w["integral"]],
             Q2=1.0,
             Q12=[0.0, 0.0, 0.0, 0.0],
             q=[0.0, 0.0, 0.0, 1.0],
             alpha=0.0,
         )
         obs = ObserverWeights.make(
-            R1=[0.0, 0.0, 0.0, 1.0],
+            R1=[0.0, 0.0, 0.0, w["disturbance"]],
             R2=3e-4,
             R12=[0.0, 0.0, 0.0, 0.0],
             q=[0.0, 0.0, 0.0, 1.0],

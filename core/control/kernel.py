@@ -27,8 +27,8 @@ from numba import njit
 C_H, C_VMAX, C_COMP, C_SOFT_BAND, C_SOFTEN_N = 0, 1, 2, 3, 4
 C_FIX, C_FIX_BAND, C_USE_FF, C_DIST_FB, C_PREFILTER = 5, 6, 7, 8, 9
 C_B_U, C_B_L, C_DZPOS, C_SWITCH_HYST = 10, 11, 12, 13
-C_INT_BAND, C_AW_CLAMP, C_SHARED, C_REFMODEL_W = 14, 15, 16, 17
-N_CONFIG = 18
+C_INT_BAND, C_AW_CLAMP, C_SHARED, C_REFMODEL_W, C_FF_BY_REF = 14, 15, 16, 17, 18
+N_CONFIG = 19
 
 COMP_NONE, COMP_HARD, COMP_SOFT, COMP_REFERENCE = 0, 1, 2, 3
 
@@ -101,9 +101,13 @@ def tick(
         for k in range(n):
             u -= ll[j, k] * xh[sj, k]
         if cfg[C_USE_FF] != 0.0:
-            ff = nu[j]
+            # the target's steady state, from the model of the target's side (or this one's)
+            jr = j
+            if cfg[C_FF_BY_REF] != 0.0:
+                jr = 0 if rr >= 0.0 else 1
+            ff = nu[jr]
             for k in range(n):
-                ff += ll[j, k] * nx[j, k]
+                ff += ll[j, k] * nx[jr, k]
             u += ff * rr
         if cfg[C_DIST_FB] != 0.0:
             u -= xh[sj, n]

@@ -67,6 +67,9 @@ class LawConfig:
     reference_model_rad_s : natural frequency of a critically damped reference model;
         when set, the integrator integrates the deviation from the model's response
         instead of from the reference, so a nominal transient does not wind it up
+    feedforward_by_reference : take the feed-forward's steady state from the model of
+        the reference's side of the dead-zone (a step through it aims at the target's
+        equilibrium from the start) instead of the active region's
     """
 
     compensation: str = "hard"
@@ -86,6 +89,7 @@ class LawConfig:
     anti_windup: str = "tracking"
     shared_observer: bool = False
     reference_model_rad_s: float = 0.0
+    feedforward_by_reference: bool = False
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -175,6 +179,7 @@ class ControlLaw:
         cfg[K.C_AW_CLAMP] = 1.0 if c.anti_windup == "clamping" else 0.0
         cfg[K.C_SHARED] = 1.0 if c.shared_observer else 0.0
         cfg[K.C_REFMODEL_W] = c.reference_model_rad_s
+        cfg[K.C_FF_BY_REF] = 1.0 if c.feedforward_by_reference else 0.0
         self._cfg = cfg
         self._stage: _TwoStage | None = None
         self._reference = self.dead_zone.dzpos_deg
