@@ -7,9 +7,12 @@ tick compute time. Lateness is wake time minus deadline, histogrammed in 1 µs b
 (p50/p99 are bin upper edges).
 
 Idle:   .venv/bin/python bench/loop_jitter.py [--duration-s 60]
-Loaded: :func:`measure` takes a ``load`` callable that runs beside the loop for the
-same interval (the lead plugs in the REST + WebSocket load generator there), and
-:func:`compare` prints idle, loaded and their ratio.
+Loaded: .venv/bin/python bench/loop_jitter.py --loaded [--duration-s 60]
+        starts the app (uvicorn, loopback, temp data dir, realtime pacing) with one
+        simulated unit connected, measures that unit's worker idle, then while a load
+        generator in a separate process sends REST requests in a bounded loop and 10
+        WebSocket clients stream its telemetry; prints both and the ratio loaded/idle.
+        The generator stops by itself after ``duration + 30 s`` or its request budget.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from app.runtime import DriverSpec, RuntimeConfig, UnitRuntime
 
@@ -134,19 +138,142 @@ def compare(duration_s: float, load: Load) -> tuple[JitterResult, JitterResult]:
     return idle, loaded
 
 
+# --- the loaded variant: the app on loopback, REST + 10 WebSocket clients --------------
+N_WS_CLIENTS = 10
+MAX_REQUESTS = 200_000  # the REST loop's budget (it also stops on time)
+
+
+def _generator(base: str, token: str, unit_id: int, limit_s: float, stop: Any) -> None:
+    """The load (a separate process): REST requests in a bounded loop + 10 WS clients."""
+    import asyncio
+
+    import httpx
+    import websockets
+
+    auth = {"Authorization": f"Bearer {token}"}
+    paths = (f"/api/units/{unit_id}/status", "/metrics", "/api/runs", "/healthz",
+             f"/api/units/{unit_id}")  # fmt: skip
+    t_end = time.monotonic() + limit_s
+
+    def done() -> bool:
+        return stop.is_set() or time.monotonic() > t_end
+
+    async def rest(counts: dict[str, int]) -> None:
+        async with httpx.AsyncClient(base_url=base, headers=auth, timeout=10) as client:
+            for i in range(MAX_REQUESTS):
+                if done():
+                    break
+                answer = await client.get(paths[i % len(paths)])
+                counts["rest"] += 1
+                counts["rest_errors"] += answer.status_code != 200
+
+    async def ws(counts: dict[str, int]) -> None:
+        url = base.replace("http", "ws") + f"/ws/units/{unit_id}/telemetry?token={token}"
+        async with websockets.connect(url, max_size=None) as sock:
+            while not done():
+                try:
+                    await asyncio.wait_for(sock.recv(), 1.0)
+                    counts["ws_batches"] += 1
+                except TimeoutError:
+                    continue
+
+    async def run() -> None:
+        counts = {"rest": 0, "rest_errors": 0, "ws_batches": 0}
+        await asyncio.gather(rest(counts), *(ws(counts) for _ in range(N_WS_CLIENTS)))
+        print(
+            f"  load: {counts['rest']} REST requests ({counts['rest_errors']} not 200), "
+            f"{counts['ws_batches']} WebSocket batches on {N_WS_CLIENTS} clients",
+            flush=True,
+        )
+
+    asyncio.run(run())
+
+
+def run_loaded(duration_s: float) -> tuple[JitterResult, JitterResult]:
+    """Serve the app on a free loopback port; measure its unit idle, then under load."""
+    import multiprocessing as mp
+    import socket
+    import tempfile
+    from pathlib import Path
+
+    import uvicorn
+
+    from app.config import Settings
+    from app.main import create_app
+    from app.store import SYSTEM, units, users
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    data = Path(tempfile.mkdtemp(prefix="jitter-"))
+    app = create_app(Settings(data_dir=data, database_url=None, jwt_secret="b" * 48,
+                              frontend_dir=data / "none", runtime_pacing="realtime"))  # fmt: skip
+    ctx = app.state.ctx
+    with ctx.store.transaction() as session:
+        users.create_user(session, SYSTEM, "bench", "engineer", "bench-password-1")
+        unit_id = units.register_unit(session, SYSTEM, "BENCH-1", "etb-sim", "simulated",
+                                      {"address": "nominal", "seed": 0}).id  # fmt: skip
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    while not server.started:
+        time.sleep(0.05)
+    base = f"http://127.0.0.1:{port}"
+    import httpx
+
+    login = {"name": "bench", "password": "bench-password-1"}
+    token = httpx.post(f"{base}/api/auth/login", json=login).json()["access_token"]
+    try:
+        ctx.live.connect(unit_id)
+        rt = ctx.live._get(unit_id)
+        rt.set_voltage(1.5)
+        rt.set_mode("voltage")
+        time.sleep(0.5)
+        spawn = mp.get_context("spawn")
+        stop = spawn.Event()
+
+        def load(_rt: UnitRuntime, stop_local: threading.Event) -> None:
+            proc = spawn.Process(target=_generator,
+                                 args=(base, token, unit_id, duration_s + 30.0, stop))  # fmt: skip
+            proc.start()
+            stop_local.wait(duration_s + 60.0)
+            stop.set()
+            proc.join(15)
+            if proc.is_alive():
+                proc.terminate()
+
+        print(rt.ready_info.get("line", ""))
+        idle = measure(duration_s, label="idle", runtime=rt)
+        loaded = measure(duration_s, label="loaded", load=load, runtime=rt)
+        print(idle.line())
+        print(loaded.line())
+
+        def ratio(a: float, b: float) -> str:
+            return f"{a / b:.2f}" if b > 0 else "n/a"
+
+        print(f"  ratio loaded/idle: p50 {ratio(loaded.lateness_p50_s, idle.lateness_p50_s)}, "
+              f"p99 {ratio(loaded.lateness_p99_s, idle.lateness_p99_s)}, "
+              f"max {ratio(loaded.lateness_max_s, idle.lateness_max_s)}")  # fmt: skip
+        return idle, loaded
+    finally:
+        ctx.live.close_all()
+        server.should_exit = True
+        thread.join(10)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration-s", type=float, default=60.0, help="seconds (default 60)")
+    parser.add_argument("--loaded", action="store_true", help="idle, then REST + 10 WS load")
     args = parser.parse_args(argv)
     if not args.duration_s > 0:
         parser.error(f"--duration-s must be > 0, got {args.duration_s}")
+    if args.loaded:
+        run_loaded(args.duration_s)
+        return 0
     result = measure(args.duration_s)
     print(result.granted)
     print(result.line())
-    # TODO(lead): the loaded variant, once the REST API exists:
-    #   compare(args.duration_s, load=rest_and_websocket_load)
-    # where rest_and_websocket_load(runtime, stop_event) drives REST requests and 10
-    # WebSocket telemetry clients on loopback until stop_event is set.
     return 0
 
 
