@@ -13,7 +13,7 @@ from app.api.deps import Ctx, CurrentActor
 from app.api.routes import Id
 from app.services import accounts
 from app.services import units as unit_services
-from app.store import StoreError
+from app.store import StoreError, audit
 
 router = APIRouter(tags=["live"])
 
@@ -66,8 +66,18 @@ def set_voltage(
 
 @router.post("/api/units/{unit_id}/reset-fault", response_model=schemas.UnitStatusOut)
 def reset_fault(ctx: Ctx, actor: CurrentActor, unit_id: Id) -> schemas.UnitStatusOut:
-    """Clear a latched fault (the motor stays off until a mode is chosen)."""
-    return ctx.live.reset_fault(unit_id)
+    """Clear a latched fault (the motor stays off until a mode is chosen); audited."""
+    before = ctx.live.status(unit_id)
+    after = ctx.live.reset_fault(unit_id)
+    with ctx.store.transaction() as session:
+        audit.record(
+            session,
+            actor,
+            "unit.reset_fault",
+            unit_id=unit_id,
+            details={"faults": list(before.faults), "fault_message": before.fault_message},
+        )
+    return after
 
 
 @router.websocket("/ws/units/{unit_id}/telemetry")
