@@ -14,3 +14,5 @@ export THROTTLELAB_TEST_POSTGRES_URL
 echo "$THROTTLELAB_TEST_POSTGRES_URL"
 echo "== pytest"
 pytest -q "$@"
+echo "== frontend (vitest, Playwright on Debian chromium)"
+bash scripts/frontend.sh test
