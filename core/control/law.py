@@ -302,11 +302,11 @@ class ControlLaw:
 
     @property
     def telemetry(self) -> tuple[float, ...]:
-        """(compensated voltage, compensation, region 0/1, b_u, b_l, dzpos)."""
+        """(compensated voltage, region 0 above / 1 below, b_u, b_l, dzpos): the layout
+        the runtime's telemetry ring reads by position."""
         dz = self.dead_zone
         return (
             float(self._st[K.S_V]),
-            float(self._st[K.S_COMP]),
             float(self._st[K.S_REGION]),
             dz.b_u_v,
             dz.b_l_v,
