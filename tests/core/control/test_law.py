@@ -149,3 +149,14 @@ def test_tuned_controller_meets_the_spec_above_and_below_and_beats_the_thesis():
 def test_shared_observer_and_clamping_config_is_validated():
     with pytest.raises(ValueError, match="anti_windup"):
         LawConfig(anti_windup="sometimes")
+
+
+def test_telemetry_is_in_the_runtime_ring_order():
+    law = _law()
+    law.reset(25.0)
+    v = law.update(25.0, 26.0)
+    tele = law.telemetry
+    assert len(tele) == 5
+    assert tele[0] == pytest.approx(v)
+    assert tele[1] == 0.0  # above
+    assert tele[2:] == (DZ.b_u_v, DZ.b_l_v, DZ.dzpos_deg)
