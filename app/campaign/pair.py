@@ -1,0 +1,112 @@
+"""One campaign pair: a unit at a temperature, dead-zone estimates, then the whole battery.
+
+Dead-zone estimates (``dead_zone``):
+
+* ``truth`` — the unit's true edges scaled with the armature resistance at the
+  temperature and its true limp-home position (what ``throttlelab battery`` uses);
+* ``calibration`` — the start-up calibration (``app.calibration_runner.calibrate``,
+  the "controller" method) played on the same simulated unit before the battery. If
+  the calibration module is missing or its analysis fails, the pair falls back to the
+  truth and says so in ``dead_zone_source`` and ``calibration_error``.
+
+No online adaptation runs: ``core.estimation`` has not landed (``"adaptation": "none"``).
+The result is a plain dict (JSON-ready, cheap to pickle back from a worker).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from core.battery import run_battery
+from core.control import DeadZone
+from core.control.factory import make_law
+from core.metrics import ITEMS
+from core.plant import UnitParams, draw_unit
+from hardware.simulated import SimulatedThrottle
+
+DEAD_ZONE_SOURCES = ("truth", "calibration")
+
+
+@dataclass(frozen=True)
+class PairTask:
+    """Everything a worker needs to run one pair (picklable, deterministic)."""
+
+    unit_seed: int
+    unit_index: int
+    temperature_c: float
+    noise_seed: int
+    controller: str = "tuned"
+    dead_zone: str = "truth"
+
+
+def truth_dead_zone(unit: UnitParams, temperature_c: float) -> DeadZone:
+    """True edges (scaled with the armature resistance) and limp-home position."""
+    scale = unit.resistance_at(temperature_c) / unit.resistance_ohm
+    return DeadZone(unit.b_u_v * scale, unit.b_l_v * scale, unit.limp_home_deg)
+
+
+def _calibrated(driver: SimulatedThrottle) -> tuple[DeadZone | None, str | None]:
+    try:
+        from app.calibration_runner import calibrate
+    except ImportError as exc:
+        return None, f"calibration not available: {exc}"
+    try:
+        est = calibrate(driver, "controller").estimate
+    except (ValueError, ArithmeticError) as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+    return DeadZone(est.b_u_v, est.b_l_v, est.limp_home_deg), None
+
+
+def run_pair(task: PairTask) -> dict[str, Any]:
+    """Run one pair and return its result record."""
+    t0 = time.perf_counter()
+    unit = draw_unit(task.unit_seed, task.unit_index)
+    driver = SimulatedThrottle(unit, seed=task.noise_seed, temperature_c=task.temperature_c)
+    source, error = "truth", None
+    dz = truth_dead_zone(unit, task.temperature_c)
+    if task.dead_zone == "calibration":
+        found, error = _calibrated(driver)
+        if found is not None:
+            dz, source = found, "calibration"
+    law = make_law(task.controller, unit, dz, temperature_c=task.temperature_c)
+    result = run_battery(driver, law)
+    steps = []
+    for s in result.steps:
+        steps.append(
+            {
+                "group": s.group,
+                "from_deg": s.from_deg,
+                "to_deg": s.to_deg,
+                "passed": s.metrics.passed,
+                "fails": [
+                    {"item": f.item, "value": f.value, "limit": f.limit, "unit": f.unit}
+                    for f in s.metrics.fails
+                ],
+            }
+        )
+    # ITEMS are "delay_ms", …; the pass flags "delay_ok", …
+    items = {
+        item: all(getattr(s.metrics, item.rsplit("_", 1)[0] + "_ok") for s in result.steps)
+        for item in ITEMS
+    }
+    groups = sorted({s.group for s in result.steps})
+    return {
+        "unit": unit.serial,
+        "unit_index": task.unit_index,
+        "temperature_c": task.temperature_c,
+        "controller": task.controller,
+        "dead_zone_source": source,
+        "calibration_error": error,
+        "adaptation": "none",
+        "dead_zone": {"b_u_v": dz.b_u_v, "b_l_v": dz.b_l_v, "dzpos_deg": dz.dzpos_deg},
+        "true_limp_home_deg": unit.limp_home_deg,
+        "passed_steps": result.passed,
+        "total_steps": result.total,
+        "passed": result.passed == result.total,
+        "items": items,
+        "groups": {g: result.group_passed(g) for g in groups},
+        "steps": steps,
+        "run_s": time.perf_counter() - t0,
+    }

@@ -1,0 +1,45 @@
+"""The campaign on a local process pool and on a Dask LocalCluster: same records."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from app.campaign import CampaignSpec, run_campaign
+from app.campaign.pair import truth_dead_zone
+from app.campaign.runner import ProgressBar
+from core.plant import draw_unit
+
+
+def _strip(records: tuple[dict, ...]) -> list[dict]:
+    return [{k: v for k, v in r.items() if k != "run_s"} for r in records]
+
+
+@pytest.mark.slow
+def test_process_pool_and_local_cluster_agree() -> None:
+    distributed = pytest.importorskip("distributed")
+    spec = CampaignSpec(units=2, temperatures_c=(120.0,), seed=3, controller="tuned")
+    stream = io.StringIO()
+    bar = ProgressBar(2, stream)
+    pool = run_campaign(spec, workers=2, progress=bar.update)
+    assert "2/2 pairs" in stream.getvalue() and stream.getvalue().endswith("\n")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        dask = run_campaign(spec, scheduler=cluster.scheduler_address)
+    assert pool.executor == "process-pool" and dask.executor == "dask"
+    # deterministic for a seed, whatever runs it
+    assert _strip(pool.records) == _strip(dask.records)
+    assert pool.summary == dask.summary
+    for index, rec in enumerate(pool.records):
+        unit = draw_unit(3, index)
+        assert rec["unit"] == unit.serial and rec["temperature_c"] == 120.0
+        assert rec["total_steps"] == 16
+        # the truth at 120 °C: edges scaled by the copper resistance (+0.39 %/K)
+        dz = truth_dead_zone(unit, 120.0)
+        assert rec["dead_zone"]["b_u_v"] == pytest.approx(unit.b_u_v * (1 + 0.0039 * 100))
+        assert rec["dead_zone"]["b_u_v"] == dz.b_u_v
+        assert rec["dead_zone_source"] == "truth"
+    assert pool.summary["pairs"] == 2
+    assert 0 <= pool.summary["pass_rate"] <= 1
