@@ -28,3 +28,7 @@ def pg_url() -> Iterator[str]:
         with admin.connect() as conn:
             conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
         admin.dispose()
+
+
+# the API fixtures (an app on a fresh SQLite store, users of every role)
+from tests.app.api.conftest import api, cheap_password_hashing  # noqa: E402, F401
