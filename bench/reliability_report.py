@@ -91,7 +91,8 @@ def _requests() -> dict[str, Any]:
                     if path == "/api/auth/login":
                         continue  # the rate limit would lock the users out
                     for h in heads:
-                        for body in ({}, {"x": None}, []):
+                        bodies: tuple[object, ...] = ({}, {"x": None}, [])
+                        for body in bodies:
                             n += 1
                             if client.request(method, url, json=body, headers=h).status_code >= 500:
                                 n5xx += 1
