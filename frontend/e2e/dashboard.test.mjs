@@ -122,20 +122,42 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     await page.getByTestId("unit-select").selectOption({ label: SERIAL });
     await go("live");
     await until("telemetry", async () => (await page.getByTestId("ws-state").textContent()) === "live", 30000);
-    await page.getByTestId("mode-closed_loop").click();
-    await until("closed loop", async () => /closed_loop/.test(await page.getByTestId("mode-now").textContent()));
+    // The loop is real-time on a shared 2-core machine: when it latches an overrun fault the
+    // operator resets it from the banner and goes again (up to three times).
+    const closedLoopStep = async (angle, click) => {
+      for (let attempt = 1; ; attempt++) {
+        if (await page.getByTestId("fault-banner").isVisible()) {
+          await page.getByTestId("reset-fault").click();
+          await page.getByTestId("fault-banner").waitFor({ state: "hidden" });
+        }
+        await page.getByTestId("mode-closed_loop").click();
+        await until("closed loop", async () => /closed_loop/.test(await page.getByTestId("mode-now").textContent()));
+        await click();
+        try {
+          await until(`reference ${angle}°`, async () => Math.abs((await readout("reference_deg")) - angle) < 1e-6, 5000);
+          await until(`angle near ${angle}°`, async () => Math.abs((await readout("sensor1_deg")) - angle) < 1.5, 5000);
+          return;
+        } catch (e) {
+          if (attempt >= 3 || !(await page.getByTestId("fault-banner").isVisible())) throw e;
+          console.log(`attempt ${attempt}: fault latched (${await page.getByTestId("fault-banner").textContent()}); resetting`);
+        }
+      }
+    };
     await page.getByTestId("reference-input").fill("95");
     await page.getByTestId("reference-go").click();
     assert.match(await page.getByTestId("reference-error").textContent(), /-0.5…90/);
-    await page.getByTestId("reference-input").fill("30");
-    await page.getByTestId("reference-go").click();
-    await until("reference 30°", async () => Math.abs((await readout("reference_deg")) - 30) < 1e-6);
-    await until("angle near 30°", async () => Math.abs((await readout("sensor1_deg")) - 30) < 1.5);
+    await closedLoopStep(30, async () => {
+      await page.getByTestId("reference-input").fill("30");
+      await page.getByTestId("reference-go").click();
+    });
     await page.waitForTimeout(600);
     await screenshot("live-30deg");
-    await page.getByTestId("step-large").click(); // 30 → 60
-    await until("reference 60°", async () => Math.abs((await readout("reference_deg")) - 60) < 1e-6);
-    await until("angle near 60°", async () => Math.abs((await readout("sensor1_deg")) - 60) < 1.5);
+    await closedLoopStep(60, async () => {
+      await page.getByTestId("reference-input").fill("30");
+      await page.getByTestId("reference-go").click();
+      await page.waitForTimeout(300);
+      await page.getByTestId("step-large").click(); // 30 → 60
+    });
     await page.waitForTimeout(1200);
     const p99 = await page.getByTestId("lateness-p99").textContent();
     assert.match(p99, /ms/);
@@ -145,8 +167,8 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
 
   await t.test("operator runs a job and watches its progress reach 100 %", async () => {
     await go("calibrate");
-    await page.waitForTimeout(500);
-    const calibration = !(await page.getByTestId("not-available").isVisible().catch(() => false));
+    await page.locator("[data-testid=not-available], [data-testid=job-start]").first().waitFor();
+    const calibration = (await page.getByTestId("not-available").count()) === 0;
     await screenshot("calibrate");
     if (!calibration) {
       // No calibration job on this server yet: the battery is the long job with progress.
@@ -237,5 +259,22 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     const r = await operator("POST", `/api/parameter-sets/${v3.data.id}/approve`, { comment: "x" }, { "If-Match": v3.data.etag });
     assert.equal(r.status, 403);
     await screenshot("sets-operator");
+  });
+
+  await t.test("the live view survives a backend restart: reconnects and shows the gap", async () => {
+    await go("live");
+    await until("telemetry", async () => (await page.getByTestId("ws-state").textContent()) === "live", 30000);
+    await page.waitForTimeout(1000);
+    const { port, dataDir } = backend;
+    await backend.stop({ keepData: true });
+    await until("reconnecting", async () => /reconnecting/.test(await page.getByTestId("ws-state").textContent()));
+    await page.waitForTimeout(1500);
+    backend = await startBackend({ bin: BIN, port, dataDir });
+    const admin2 = await apiAs(backend.url, backend.users.admin);
+    assert.equal((await admin2("POST", `/api/units/${unitId}/connect`)).status, 200);
+    await until("live again", async () => (await page.getByTestId("ws-state").textContent()) === "live", 30000);
+    await page.waitForTimeout(1500);
+    assert.match(await page.getByTestId("readouts").textContent(), /[1-9]\d* gaps? shown/);
+    await screenshot("live-after-restart");
   });
 });

@@ -650,8 +650,8 @@ export interface paths {
         get?: never;
         put?: never;
         /**
-         * Clear a latched fault (the motor stays off until a mode is chosen)
-         * @description Clear a latched fault (the motor stays off until a mode is chosen).
+         * Clear a latched fault (the motor stays off until a mode is chosen); audited
+         * @description Clear a latched fault (the motor stays off until a mode is chosen); audited.
          */
         post: operations["reset_fault_api_units__unit_id__reset_fault_post"];
         delete?: never;

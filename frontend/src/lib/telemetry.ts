@@ -26,7 +26,10 @@ export interface LiveRow {
  */
 export class GapTracker {
   private lastSeq: number | null = null;
-  constructor(readonly decimation: number) {
+  constructor(
+    readonly decimation: number,
+    readonly series: readonly string[] = LIVE_SERIES,
+  ) {
     if (!Number.isInteger(decimation) || decimation < 1) {
       throw new RangeError(`decimation must be a positive integer, got ${decimation}`);
     }
@@ -44,7 +47,7 @@ export class GapTracker {
     const iT = idx("t_s");
     const iMode = idx("mode");
     const iFault = idx("runtime_faults");
-    const iSeries = LIVE_SERIES.map(idx);
+    const iSeries = this.series.map(idx);
     if (iSeq < 0 || iT < 0) throw new Error("telemetry batch without seq or t_s fields");
     const out: { row: LiveRow; gapBefore: boolean }[] = [];
     let lostFlag = batch.lost > 0;

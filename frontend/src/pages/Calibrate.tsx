@@ -2,6 +2,7 @@ import { useEffect, useState } from "react";
 import { api, type Run, type Unit } from "../api/client";
 import { JobPanel, KeyValues } from "../components/Jobs";
 import { Card } from "../components/ui";
+import { ConvergencePlot } from "../components/Convergence";
 import { formatValue, valueAt } from "../lib/diff";
 
 export const CALIBRATION_KINDS = ["calibration", "startup_calibration", "startup-calibration", "calibrate", "adaptation"];
@@ -45,10 +46,7 @@ export function CalibratePage({ unit }: { unit: Unit | null }) {
         render={(run) => unit && <Beside run={run} unitId={unit.id} />}
       />
       <Card title="Adaptation (b_l, b_u, dead-zone position)">
-        <p className="muted">
-          The live estimates of b_l, b_u and the dead-zone position stream with the telemetry
-          (fields b_l_v, b_u_v, dzpos_deg) once a law with adaptation is active on the unit.
-        </p>
+        {unit ? <ConvergencePlot unitId={unit.id} /> : <p className="muted">Pick a unit first.</p>}
       </Card>
     </div>
   );

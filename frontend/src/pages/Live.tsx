@@ -92,7 +92,10 @@ function useTelemetry(unitId: number | null, ring: ColumnRing) {
       };
       ws.onclose = (ev) => {
         if (stopped) return;
-        if (ring.length) ring.pushGap(ring.lastX + 0.001);
+        if (ring.length) {
+          ring.pushGap(ring.lastX + 0.001);
+          if (offset !== null) setGaps((g) => g + 1); // this connection had data: a gap starts
+        }
         setDetail(ev.reason || `closed (${ev.code})`);
         setState(ev.code === 4409 ? "not connected" : "reconnecting");
         retry++;

@@ -3,6 +3,8 @@ import {
   api, download, must, type AuditEvent, type Diff, type ParameterSet, type ParameterSetSummary, type Run, type Unit,
 } from "../api/client";
 import { useAuth } from "../auth";
+import { rawJson } from "../api/client";
+import { useOpenApi } from "../api/capabilities";
 import { Card, ErrorNote, RoleButton } from "../components/ui";
 import { diffRows, formatValue, valueAt, withValue } from "../lib/diff";
 import { checkComment, checkEdge } from "../lib/validate";
@@ -111,6 +113,8 @@ function SetDetail({ setId, onChange }: { setId: number; onChange(): Promise<voi
   const [comment, setComment] = useState("");
   const [errors, setErrors] = useState<Record<string, string | null>>({});
   const [note, setNote] = useState<string | null>(null);
+  const { spec } = useOpenApi();
+  const canActivate = spec ? Boolean(spec.paths["/api/parameter-sets/{set_id}/activate"]) : null;
 
   useEffect(() => {
     const p = { params: { path: { set_id: setId } } };
@@ -147,6 +151,16 @@ function SetDetail({ setId, onChange }: { setId: number; onChange(): Promise<voi
       await onChange();
     } catch (e) {
       setErrors({ review: (e as Error).message });
+    }
+  }
+
+  async function activate() {
+    try {
+      const out = await rawJson<{ version: number; law: string; controller: string }>("POST", `/api/parameter-sets/${setId}/activate`);
+      setNote(`v${out.version} active on the unit (${out.controller}, ${out.law})`);
+      setErrors({});
+    } catch (e) {
+      setErrors({ activate: (e as Error).message });
     }
   }
 
@@ -222,6 +236,17 @@ function SetDetail({ setId, onChange }: { setId: number; onChange(): Promise<voi
           </button>
         ))}
         <ErrorNote error={errors.export} />
+        {canActivate !== null && (
+          <RoleButton
+            action="parameter_set.review"
+            reason={!canActivate ? "this server cannot activate sets (no /activate in its OpenAPI)" : set.status !== "approved" ? "only the approved set can be activated" : null}
+            onClick={activate}
+            data-testid="activate"
+          >
+            Activate on the unit
+          </RoleButton>
+        )}
+        <ErrorNote error={errors.activate} />
         {note && <span className="ok" data-testid="set-note">{note}</span>}
       </div>
     </Card>
