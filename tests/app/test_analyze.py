@@ -93,7 +93,8 @@ def test_cli_bad_arguments(argv: list[str], word: str, capsys: pytest.CaptureFix
 def test_thesis_case_oscillates_about_the_estimate(capsys: pytest.CaptureFixture[str]) -> None:
     # 21° → 18° with θ̂p = 18°, θp = 17.5°, hard compensation: the residue pushes the
     # plate off the reference towards the true limp-home, the integrator pulls it back
-    assert main(["analyze", "limit-cycle", "--offset-deg", "0.5", "--record-s", "1.0", "--json"])
+    argv = ["analyze", "limit-cycle", "--offset-deg", "0.5", "--record-s", "1.0", "--json"]
+    assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out) >= {"predicted", "simulated", "nyquist", "minus_inverse_n"}
     assert out["reference_deg"] == pytest.approx(18.0)
