@@ -13,7 +13,12 @@ const DECIMATION = 2; // 500 samples/s to the browser
 const RING_CAPACITY = Math.ceil((WINDOW_S * 1000 * 1.5) / DECIMATION);
 
 const PLOT_OPTIONS: Omit<Options, "width" | "height"> = {
-  scales: { x: { time: true }, deg: { auto: true }, v: { range: [-12.5, 12.5] } },
+  scales: {
+    x: { time: true },
+    // at least 2° tall, so sensor noise (≈0.05°) does not fill the plot at rest
+    deg: { range: (_u, min, max) => (max - min < 2 ? [(min + max) / 2 - 1, (min + max) / 2 + 1] : [min - 0.5, max + 0.5]) },
+    v: { range: [-12.5, 12.5] },
+  },
   series: [
     {},
     { label: "reference [°]", stroke: "#e8a33d", width: 2, scale: "deg", dash: [6, 4] },
