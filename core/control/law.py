@@ -297,7 +297,7 @@ class ControlLaw:
     @property
     def disturbance_estimate_v(self) -> float:
         """The active observer's input-disturbance state [V]."""
-        j = int(self._st[K.S_REGION])
+        j = 0 if self.config.shared_observer else int(self._st[K.S_REGION])
         return float(self._xh[j, -1])
 
     @property
