@@ -1,0 +1,259 @@
+"""API fuzzing with schemathesis over the whole OpenAPI schema of ``create_app``.
+
+:func:`fuzz_app` loads the app's own schema (``schemathesis.openapi.from_dict``), and for
+every operation draws cases from two strategies with a fixed Hypothesis seed:
+
+- *targeted*: path parameters pinned to rows that exist (a registered unit, a proposed
+  parameter set, a run, a throw-away user), bodies and queries generated from the
+  schema (positive mode), so the request reaches the handler;
+- *wild*: everything generated, half positive and half negative (values that break the
+  schema), so validation and lookup failures are exercised.
+
+Each case is sent through one Starlette ``TestClient`` (the app's lifespan runs once)
+with an admin or an engineer bearer token, and the answer is checked with schemathesis'
+``not_a_server_error``, ``response_schema_conformance`` and ``content_type_conformance``.
+Failures are collected (not raised) with the exact request, so one run reports them all.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import time
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import hypothesis
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+from hypothesis import HealthCheck, Phase
+from schemathesis import openapi
+from schemathesis.checks import (
+    content_type_conformance,
+    not_a_server_error,
+    response_schema_conformance,
+)
+from schemathesis.core.result import Ok
+from schemathesis.generation import GenerationMode
+
+PASSWORD = "correct-horse-battery"
+CHECKS = [not_a_server_error, response_schema_conformance, content_type_conformance]
+
+
+@dataclass
+class FuzzFailure:
+    """One answer that failed a check, with the request that caused it."""
+
+    operation: str
+    status: int
+    check: str
+    message: str
+    request: str  # method, URL, body (JSON)
+
+
+@dataclass
+class FuzzTally:
+    """What a fuzz run sent and saw."""
+
+    requests: int = 0
+    http_5xx: int = 0
+    schema_violations: int = 0
+    operations: int = 0
+    by_status: Counter[int] = field(default_factory=Counter)
+    per_operation: dict[str, int] = field(default_factory=dict)
+    seconds: dict[str, float] = field(default_factory=dict)
+    failures: list[FuzzFailure] = field(default_factory=list)
+
+    def report(self, limit: int = 20) -> str:
+        lines = [
+            f"{self.requests} requests over {self.operations} operations, "
+            f"{self.http_5xx} 5xx, {self.schema_violations} schema violations; "
+            f"statuses {dict(sorted(self.by_status.items()))}"
+        ]
+        seen: set[tuple[str, str]] = set()
+        for f in self.failures:
+            if (f.operation, f.check) in seen:
+                continue
+            seen.add((f.operation, f.check))
+            lines.append(f"- {f.operation} -> {f.status} [{f.check}] {f.message[:300]}")
+            lines.append(f"    {f.request}")
+            if len(seen) >= limit:
+                break
+        return "\n".join(lines)
+
+
+@dataclass
+class FuzzEnv:
+    """An app on a fresh SQLite store, entered, with tokens and ids of existing rows."""
+
+    app: FastAPI
+    client: TestClient
+    headers: list[dict[str, str]]  # admin, engineer
+    ids: dict[str, Any]
+
+
+def _cheap_hasher() -> Any:
+    from pwdlib import PasswordHash
+    from pwdlib.hashers.argon2 import Argon2Hasher
+
+    return PasswordHash((Argon2Hasher(time_cost=1, memory_cost=1024, parallelism=1),))
+
+
+@contextmanager
+def fuzz_env(tmp: Path | None = None) -> Iterator[FuzzEnv]:
+    """Create the app (lockstep pacing: a connected unit runs only when asked), users,
+    a unit, a proposed parameter set and a finished run to aim the targeted cases at."""
+    from app import security
+    from app.main import create_app
+    from app.store import SYSTEM, users
+    from tests.app.api.conftest import make_settings
+    from tests.app.store.sample import sample_content
+
+    saved = security._hasher
+    security._hasher = _cheap_hasher()
+    with tempfile.TemporaryDirectory() as scratch:
+        root = tmp or Path(scratch)
+        app = create_app(make_settings(root, runtime_pacing="lockstep"))
+        ids: dict[str, Any] = {}
+        with app.state.ctx.store.transaction() as session:
+            for name, role in (("ada", "admin"), ("eve", "engineer"), ("emil", "engineer")):
+                users.create_user(session, SYSTEM, name, role, PASSWORD)
+            ids["user_id"] = users.create_user(
+                session, SYSTEM, "fuzz-target", "operator", PASSWORD
+            ).id
+        try:
+            with TestClient(app, raise_server_exceptions=False) as client:
+                heads = []
+                for name in ("ada", "eve", "emil"):
+                    r = client.post("/api/auth/login", json={"name": name, "password": PASSWORD})
+                    r.raise_for_status()
+                    heads.append({"Authorization": f"Bearer {r.json()['access_token']}"})
+                unit = client.post(
+                    "/api/units",
+                    json={"serial": "ETB-FUZZ-1", "connection_settings": {"address": "nominal"}},
+                    headers=heads[1],
+                )
+                unit.raise_for_status()
+                ids["unit_id"] = unit.json()["id"]
+                made = client.post(
+                    f"/api/units/{ids['unit_id']}/parameter-sets",
+                    json={"content": sample_content(), "comment": "fuzz"},
+                    headers=heads[1],
+                )
+                made.raise_for_status()
+                ids["set_id"] = made.json()["id"]
+                ids["fmt"] = "json"
+                token = client.post("/api/tokens", json={"name": "fuzz-token"}, headers=heads[0])
+                if token.status_code == 201:
+                    ids["token_id"] = token.json()["token"]["id"]
+                job = client.post(
+                    f"/api/units/{ids['unit_id']}/jobs",
+                    json={"kind": "design", "params": {}},
+                    headers=heads[1],
+                )
+                if job.status_code == 202:
+                    ids["run_id"] = job.json()["id"]
+                yield FuzzEnv(app=app, client=client, headers=heads[:2], ids=ids)
+        finally:
+            security._hasher = saved
+
+
+def _request_text(kwargs: dict[str, Any]) -> str:
+    body = kwargs.get("json", kwargs.get("content", kwargs.get("data")))
+    query = kwargs.get("params") or {}
+    text = f"{kwargs.get('method')} {kwargs.get('url')}"
+    if query:
+        text += f" params={json.dumps(query, default=str)}"
+    if body is not None:
+        text += f" body={json.dumps(body, default=str)[:400]}"
+    return text
+
+
+def fuzz_app(env: FuzzEnv, examples: int = 14, seed: int = 20240610) -> FuzzTally:
+    """Fuzz every operation: ``examples`` targeted + ``examples`` wild cases at most each.
+
+    Hypothesis stops early for an operation whose input space is small (e.g. no
+    parameters), so the request count is counted, not assumed.
+    """
+    schema = openapi.from_dict(env.app.openapi())
+    tally = FuzzTally()
+    settings = hypothesis.settings(
+        max_examples=examples,
+        database=None,
+        deadline=None,
+        phases=[Phase.generate],
+        suppress_health_check=list(HealthCheck),
+        derandomize=False,
+        print_blob=False,
+    )
+    for k, result in enumerate(schema.get_all_operations()):
+        if not isinstance(result, Ok):
+            raise AssertionError(f"the app's schema has an invalid operation: {result.err()}")
+        op = result.ok()
+        label = f"{op.method.upper()} {op.path}"
+        tally.operations += 1
+        pinned = {p.name: env.ids[p.name] for p in op.path_parameters if p.name in env.ids}
+        strategies = [
+            op.as_strategy(GenerationMode.POSITIVE, path_parameters=pinned),
+            op.as_strategy(GenerationMode.POSITIVE),
+            op.as_strategy(GenerationMode.NEGATIVE),
+        ]
+        sizes = [examples, max(1, examples // 2), max(1, examples // 2)]
+        before = tally.requests
+        t0 = time.perf_counter()
+        for j, (strategy, n) in enumerate(zip(strategies, sizes, strict=True)):
+            headers = env.headers[(k + j) % len(env.headers)]
+
+            run = _runner(env, strategy, headers, label, tally)
+            run = hypothesis.settings(settings, max_examples=n)(run)
+            try:
+                hypothesis.seed(seed + 97 * k + j)(run)()
+            except hypothesis.errors.Unsatisfiable:
+                pass  # a negative strategy with nothing to break
+        tally.per_operation[label] = tally.requests - before
+        tally.seconds[label] = round(time.perf_counter() - t0, 2)
+    return tally
+
+
+def _runner(
+    env: FuzzEnv, strategy: Any, headers: dict[str, str], label: str, tally: FuzzTally
+) -> Any:
+    @hypothesis.given(case=strategy)
+    def run(case: Any) -> None:
+        _send(env, case, headers, label, tally)
+
+    return run
+
+
+def _send(env: FuzzEnv, case: Any, headers: dict[str, str], label: str, tally: FuzzTally) -> None:
+    kwargs = case.as_transport_kwargs(base_url="http://testserver")
+    kwargs["headers"] = {**(kwargs.get("headers") or {}), **headers}
+    kwargs.pop("cookies", None)
+    response = env.client.request(**kwargs)
+    tally.requests += 1
+    tally.by_status[response.status_code] += 1
+    if response.status_code >= 500:
+        tally.http_5xx += 1
+    try:
+        case.validate_response(response, checks=CHECKS)
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except BaseException as exc:  # schemathesis' FailureGroup, or one Failure
+        group = getattr(exc, "exceptions", [exc])
+        for failure in group:
+            name = type(failure).__name__
+            if name not in ("ServerError",):
+                tally.schema_violations += 1
+            tally.failures.append(
+                FuzzFailure(
+                    operation=label,
+                    status=response.status_code,
+                    check=name,
+                    message=str(getattr(failure, "title", "")) + ": " + str(failure)[:500],
+                    request=_request_text(kwargs),
+                )
+            )

@@ -1,0 +1,46 @@
+"""API fuzzing: schemathesis over the whole OpenAPI schema, authenticated, fixed seed."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+
+from tests.reliability.fuzz import FuzzTally, fuzz_app, fuzz_env
+
+pytestmark = pytest.mark.slow
+
+#: cases per operation and strategy (targeted; the two wild strategies get half each)
+EXAMPLES = 14
+MIN_REQUESTS = 1000
+
+
+@pytest.fixture(scope="module")
+def tally() -> Iterator[FuzzTally]:
+    with fuzz_env() as env:
+        yield fuzz_app(env, examples=EXAMPLES, seed=20240610)
+
+
+def test_fuzz_covers_every_operation(tally: FuzzTally) -> None:
+    assert tally.requests >= MIN_REQUESTS, tally.report()
+    assert tally.operations > 40
+    # every operation got cases; only those without any input have a single one
+    assert all(n >= 1 for n in tally.per_operation.values()), tally.per_operation
+    assert sum(n >= 10 for n in tally.per_operation.values()) > 40, tally.per_operation
+    # the cases reach the handlers: successes as well as refusals
+    assert tally.by_status[200] + tally.by_status[201] > 100, tally.by_status
+    assert tally.by_status[404] + tally.by_status[409] + tally.by_status[422] > 100
+
+
+def test_fuzz_no_server_error(tally: FuzzTally) -> None:
+    assert tally.http_5xx == 0, tally.report()
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="422 bodies disagree with the documented 422 schema (reported to the lead): "
+    "domain 422s are ErrorOut {detail: str, field} where HTTPValidationError is documented, "
+    "and the jobs routes document ErrorOut where FastAPI's request validation answers",
+)
+def test_fuzz_answers_match_their_schema(tally: FuzzTally) -> None:
+    assert tally.schema_violations == 0, tally.report()
