@@ -21,9 +21,9 @@ import numpy as np
 
 from core.control.law import ControlLaw, DeadZone, LawConfig
 from core.design.lqg import ControllerWeights, LqgDesign, LqgWeights, ObserverWeights, design_lqg
-from core.design.model import make_model
+from core.design.model import DiscreteModel, make_model
 from core.design.presets import preset
-from core.plant import UnitParams
+from core.plant import UnitParams, nominal_unit
 from core.plant.linearize import linearize_discrete
 
 CONTROLLERS = ("thesis", "tuned")
@@ -51,31 +51,95 @@ TUNED_WEIGHTS = {
 }
 
 
+def _tuned_weights(region: str) -> LqgWeights:
+    w = TUNED_WEIGHTS[region]
+    ctrl = ControllerWeights.make(
+        Q1=[w["theta"] * _R2D**2, w["omega"] * _R2D**2, 0.0, w["integral"]],
+        Q2=1.0,
+        Q12=[0.0, 0.0, 0.0, 0.0],
+        q=[0.0, 0.0, 0.0, 1.0],
+        alpha=0.0,
+    )
+    obs = ObserverWeights.make(
+        R1=[0.0, 0.0, 0.0, w["disturbance"]],
+        R2=3e-4,
+        R12=[0.0, 0.0, 0.0, 0.0],
+        q=[0.0, 0.0, 0.0, 1.0],
+        alpha=0.0,
+    )
+    return LqgWeights(ctrl, obs)
+
+
 def tuned_designs(
     unit: UnitParams, temperature_c: float | None = None, offset_deg: float = 2.5
 ) -> tuple[LqgDesign, LqgDesign]:
     """LQG designs on the unit's linearisation ``offset_deg`` above and below limp-home."""
     out = []
     for region, off in (("above", offset_deg), ("below", -offset_deg)):
-        w = TUNED_WEIGHTS[region]
         lin = linearize_discrete(unit, unit.limp_home_deg + off, 1e-3, temperature_c)
         model = make_model(lin.A, lin.B, lin.C, 0.0, 1e-3)
-        ctrl = ControllerWeights.make(
-            Q1=[w["theta"] * _R2D**2, w["omega"] * _R2D**2, 0.0, w["integral"]],
-            Q2=1.0,
-            Q12=[0.0, 0.0, 0.0, 0.0],
-            q=[0.0, 0.0, 0.0, 1.0],
-            alpha=0.0,
-        )
-        obs = ObserverWeights.make(
-            R1=[0.0, 0.0, 0.0, w["disturbance"]],
-            R2=3e-4,
-            R12=[0.0, 0.0, 0.0, 0.0],
-            q=[0.0, 0.0, 0.0, 1.0],
-            alpha=0.0,
-        )
-        out.append(design_lqg(model, LqgWeights(ctrl, obs)))
+        out.append(design_lqg(model, _tuned_weights(region)))
     return out[0], out[1]
+
+
+def to_physical_basis(model: DiscreteModel, template: DiscreteModel) -> DiscreteModel:
+    """The same third-order model in the state basis of ``template``.
+
+    Both models are brought to their observability basis ``[y, ŷ(k+1), ŷ(k+2)]`` (the
+    output and its free predictions, which mean the same for any model), and from there
+    into the template's coordinates. With the nominal unit's physical linearisation as
+    the template, an identified model (balanced, states without meaning) gets states
+    that mean about [θ, ω, i], so the tuned weights and the shared observer apply.
+    """
+    n = model.A.shape[0]
+    if n != template.A.shape[0]:
+        raise ValueError(f"model order {n} differs from the template's {template.A.shape[0]}")
+
+    def obsv(A: np.ndarray, C: np.ndarray) -> np.ndarray:
+        rows = [C]
+        for _ in range(n - 1):
+            rows.append(rows[-1] @ A)
+        return np.vstack(rows)
+
+    O_m = obsv(model.A, model.C)
+    if np.linalg.cond(O_m) > 1e12:
+        raise ValueError("model is not observable: no basis change to the template exists")
+    T = np.linalg.solve(obsv(template.A, template.C), O_m)
+    T_inv = np.linalg.inv(T)
+    return make_model(T @ model.A @ T_inv, T @ model.B, model.C @ T_inv, model.D, model.h_s)
+
+
+def tuned_designs_from_models(
+    above: DiscreteModel, below: DiscreteModel, template_unit: UnitParams | None = None
+) -> tuple[LqgDesign, LqgDesign]:
+    """Tuned LQG designs from given (e.g. identified) third-order models."""
+    unit = template_unit or nominal_unit()
+    out = []
+    for region, model, off in (("above", above, 2.5), ("below", below, -2.5)):
+        lin = linearize_discrete(unit, unit.limp_home_deg + off, model.h_s)
+        template = make_model(lin.A, lin.B, lin.C, 0.0, model.h_s)
+        out.append(design_lqg(to_physical_basis(model, template), _tuned_weights(region)))
+    return out[0], out[1]
+
+
+TUNED_CONFIG = {
+    "compensation": "soft",
+    "soft_band_deg": 0.6,
+    "soften_samples": 0,
+    "feedforward": True,
+    "disturbance_feedback": True,
+    "anti_windup": "clamping",
+    "shared_observer": True,
+}
+
+
+def tuned_law_from_models(
+    above: DiscreteModel, below: DiscreteModel, dead_zone: DeadZone, voltage_limit_v: float = 12.0
+) -> ControlLaw:
+    """The tuned controller designed from given models (see :func:`to_physical_basis`)."""
+    a, b = tuned_designs_from_models(above, below)
+    cfg = LawConfig(voltage_limit_v=voltage_limit_v, **TUNED_CONFIG)  # type: ignore[arg-type]
+    return ControlLaw(a, b, dead_zone, cfg)
 
 
 def make_law(
@@ -86,15 +150,6 @@ def make_law(
         return thesis_law(dead_zone, voltage_limit_v=unit.voltage_limit_v)
     if name == "tuned":
         above, below = tuned_designs(unit, temperature_c)
-        cfg = LawConfig(
-            compensation="soft",
-            soft_band_deg=0.6,
-            soften_samples=0,
-            feedforward=True,
-            disturbance_feedback=True,
-            anti_windup="clamping",
-            shared_observer=True,
-            voltage_limit_v=unit.voltage_limit_v,
-        )
+        cfg = LawConfig(voltage_limit_v=unit.voltage_limit_v, **TUNED_CONFIG)  # type: ignore[arg-type]
         return ControlLaw(above, below, dead_zone, cfg)
     raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
