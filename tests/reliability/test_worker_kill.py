@@ -2,56 +2,17 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from fastapi.testclient import TestClient
 
-from tests.app.api.conftest import PASSWORD, login, make_settings
-from tests.reliability.worker_kill import kill_worker_through_api
+from tests.reliability.worker_kill import kill_in_app
 
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture
-def live(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> Iterator[tuple[TestClient, dict[str, str], int]]:
-    from app.main import create_app
-    from app.store import SYSTEM, users
-
-    for var in ("THROTTLELAB_DATABASE_URL", "THROTTLELAB_JWT_SECRET", "THROTTLELAB_DATA_DIR"):
-        monkeypatch.delenv(var, raising=False)
-    app = create_app(make_settings(tmp_path, runtime_pacing="realtime"))
-    with app.state.ctx.store.transaction() as session:
-        users.create_user(session, SYSTEM, "eve", "engineer", PASSWORD)
-    with TestClient(app) as client:
-        heads = login(client, "eve")
-        made = client.post(
-            "/api/units",
-            json={"serial": "ETB-KILL-1", "connection_settings": {"address": "nominal"}},
-            headers=heads,
-        )
-        assert made.status_code == 201, made.text
-        yield client, heads, made.json()["id"]
-
-
-def test_killed_worker_is_reported_safe_and_reconnects(
-    live: tuple[TestClient, dict[str, str], int],
-) -> None:
-    client, heads, unit_id = live
-    token = heads["Authorization"].removeprefix("Bearer ")
-
-    def read_seq() -> int:
-        with client.websocket_connect(f"/ws/units/{unit_id}/telemetry?token={token}") as sock:
-            sock.receive_json()  # the first batch starts at the ring's head
-            batch = sock.receive_json()
-            assert batch["type"] == "telemetry"
-            seq: int = batch["next_seq"]
-            return seq
-
-    out = kill_worker_through_api(client, heads, unit_id, read_seq)
+def test_killed_worker_is_reported_safe_and_reconnects(tmp_path: Path) -> None:
+    out = kill_in_app(tmp_path)
     # reported: dead with SIGKILL's exit code, within a second, in status and metrics
     assert out.reported_after_ms is not None and out.reported_after_ms < 1000, out
     assert out.crash is not None and "-9" in out.crash, out

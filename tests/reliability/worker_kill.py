@@ -17,6 +17,7 @@ import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol
 
 
@@ -126,3 +127,37 @@ def kill_worker_through_api(
         ).status_code
         call("post", f"/api/units/{unit_id}/mode", json={"mode": "off"})
     return out
+
+
+def kill_in_app(tmp: Path) -> KillOutcome:
+    """An in-process app (realtime pacing, SQLite in ``tmp``), one unit: one kill."""
+    from fastapi.testclient import TestClient
+
+    from app.main import create_app
+    from app.store import SYSTEM, users
+    from tests.app.api.conftest import PASSWORD, login, make_settings
+
+    app = create_app(make_settings(tmp, runtime_pacing="realtime"))
+    with app.state.ctx.store.transaction() as session:
+        users.create_user(session, SYSTEM, "eve", "engineer", PASSWORD)
+    with TestClient(app) as client:
+        heads = login(client, "eve")
+        made = client.post(
+            "/api/units",
+            json={"serial": "ETB-KILL-1", "connection_settings": {"address": "nominal"}},
+            headers=heads,
+        )
+        assert made.status_code == 201, made.text
+        unit_id = made.json()["id"]
+        token = heads["Authorization"].removeprefix("Bearer ")
+
+        def read_seq() -> int:
+            url = f"/ws/units/{unit_id}/telemetry?token={token}"
+            with client.websocket_connect(url) as sock:
+                sock.receive_json()  # the first batch starts at the ring's head
+                batch = sock.receive_json()
+                assert batch["type"] == "telemetry"
+                seq: int = batch["next_seq"]
+                return seq
+
+        return kill_worker_through_api(client, heads, unit_id, read_seq)
