@@ -4,9 +4,15 @@
 
 Runs every SPEC §6 fault injection in lockstep (detection time per kind), a SIGKILL loop
 on a store worker approving parameter sets (SQLite; --quick: 10 kills, else 100), every
-route against every role on an in-process app (requests and 5xx answers), and a
-realtime run read from the telemetry ring (sequence gaps). Prints JSON with --json,
-else a table.
+route against every role on an in-process app (requests and 5xx answers), a schemathesis
+fuzz over the whole OpenAPI schema (--quick: 3 cases per operation and strategy, else
+14), a SIGKILL of a connected unit's worker seen through the API, the load run of
+tests/reliability/load.py on a live serve (realtime, 20 WebSocket clients + REST;
+--quick: 10 s, else 60 s) and a realtime run read from the telemetry ring (sequence
+gaps). Prints JSON with --json, else a table; the summary keys are ``faults_injected,
+faults_detected, worst_detection_ms, requests, http_5xx, kills, approvals_lost,
+sequence_gaps`` (requests, 5xx, kills and gaps summed over the parts, which are also
+given one by one).
 """
 
 from __future__ import annotations
@@ -123,6 +129,54 @@ def _gaps(seconds: float) -> dict[str, Any]:
     }
 
 
+def _fuzz(quick: bool) -> dict[str, Any]:
+    from tests.reliability.fuzz import fuzz_app, fuzz_env
+
+    with fuzz_env() as env:
+        tally = fuzz_app(env, examples=3 if quick else 14, seed=20240610)
+    return {
+        "fuzz_requests": tally.requests,
+        "fuzz_http_5xx": tally.http_5xx,
+        "fuzz_schema_violations": tally.schema_violations,
+        "fuzz_operations_violating": len({f.operation for f in tally.failures}),
+    }
+
+
+def _worker_kill() -> dict[str, Any]:
+    from tests.reliability.worker_kill import kill_in_app
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = kill_in_app(Path(tmp))
+    return {
+        "worker_kills": 1,
+        "worker_kill_ok": out.ok,
+        "worker_kill_reported_ms": round(out.reported_after_ms or float("nan"), 1),
+        "worker_kill_requests": out.requests,
+        "worker_kill_http_5xx": out.http_5xx,
+    }
+
+
+def _load(seconds: float) -> dict[str, Any]:
+    from tests.reliability.load import run_load
+
+    out = run_load(seconds, n_ws=20)
+    return {
+        "load_s": seconds,
+        "load_rest_requests": out.rest_requests,
+        "load_rest_not_200": out.rest_not_200,
+        "load_ws_batches": out.ws_batches,
+        "load_recorded_samples": out.recorded_samples,
+        "load_sequence_gaps": out.sequence_gaps,
+        "load_loop_ticks": out.ticks,
+        "load_loop_overruns": out.overruns,
+        "load_loop_longest_overrun_run": out.longest_overrun_run,
+        "load_loop_lateness_p99_ms": out.lateness_p99_ms,
+        "load_loop_lateness_max_ms": out.lateness_max_ms,
+        "load_loop_compute_max_ms": out.compute_max_ms,
+        "load_watchdog_trips": out.watchdog_trips,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a small run (a minute or two)")
@@ -131,10 +185,31 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.monotonic()
     out: dict[str, Any] = {}
     out.update(_faults(args.quick))
-    out.update(_requests())
+    roles = _requests()
     out.update(_kills(args.quick))
-    out.update(_gaps(3.0 if args.quick else 20.0))
+    gaps = _gaps(3.0 if args.quick else 20.0)
+    fuzz = _fuzz(args.quick)
+    kill = _worker_kill()
+    load = _load(10.0 if args.quick else 60.0)
+    out["requests"] = (
+        roles["requests"] + fuzz["fuzz_requests"] + kill["worker_kill_requests"]
+        + load["load_rest_requests"]
+    )  # fmt: skip
+    out["http_5xx"] = (
+        roles["http_5xx"] + fuzz["fuzz_http_5xx"] + kill["worker_kill_http_5xx"]
+        + load["load_rest_not_200"]  # every load route answers 200: an upper bound
+    )  # fmt: skip
+    out["kills"] += kill["worker_kills"]
+    out["sequence_gaps"] = gaps["sequence_gaps"] + load["load_sequence_gaps"]
+    out.update({f"roles_{k}": v for k, v in roles.items()})
+    out.update({k: v for k, v in gaps.items() if k != "sequence_gaps"})
+    out.update(fuzz)
+    out.update(kill)
+    out.update(load)
     out["elapsed_s"] = round(time.monotonic() - t0, 1)
+    summary = ("faults_injected", "faults_detected", "worst_detection_ms", "requests",
+               "http_5xx", "kills", "approvals_lost", "sequence_gaps")  # fmt: skip
+    out = {**{k: out[k] for k in summary}, **out}
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
