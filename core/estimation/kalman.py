@@ -1,82 +1,265 @@
-"""Dead-zone adaptation from Kalman disturbance observers (thesis §9.4–9.5, eq. 9.15/9.16).
+"""Dead-zone adaptation from Kalman disturbance observers (thesis §9.4–9.5, eqs. 9.14–9.16).
 
-Two observers (eq. 9.12), one per side of the dead-zone, both fed every tick with the
-compensated voltage ``v`` and the angle relative to the estimated dead-zone position.
-With ``v`` as input the extended state ``x_e`` tracks the whole spring torque: at rest
-on one side ``x_e = −b`` (eq. 5.1 with the model's static gain), so the edge of the
-side the plate is on moves towards ``−x_e`` by a bounded step ``k`` per sample
-(eq. 9.15; as printed, ``b + k(b − x_e)`` would diverge, so the sign that converges is
-used). The dead-zone position is the angle at which the active observer's ``x_e``
-changes sign, delay-compensated by ``delay_samples`` (eq. 9.16), averaged over the last
-``n_crossings`` crossings taken half upwards and half downwards.
+Two observers (eq. 9.12), one per side of the dead-zone, equally fast in their
+disturbance state, run every tick on the angle relative to the estimated dead-zone
+position. Three update laws:
 
-Safeguards: no update while the voltage is saturated or the estimator is told of a
-fault; each step is bounded; every estimate carries a confidence in [0, 1] (how many
-consistent updates it has seen).
+``"9.15"`` / ``"9.16"`` — observers fed with the compensated voltage ``v``. The extended
+state ``x_e`` then tracks the whole spring torque: at rest on one side ``x_e = −b`` (eq.
+5.1 with the model's static gain), so the edge of the side the plate is on moves
+towards ``−x_e`` by a bounded step per sample (as printed, ``b + k(b − x_e)`` diverges;
+the sign that converges is used). The dead-zone position is the angle at which ``x_e``
+changes sign, averaged over the last ``n_crossings`` crossings taken half upwards and
+half downwards (the observers' lag cancels). The observer watched is the one of the
+side the plate comes from, with a Schmitt trigger (see the kernel). ``"9.16"`` takes the angle
+``delay_samples`` before the sign change (delay compensation).
+
+``"9.14"`` — observers fed with the linear controller's output ``u_d = v − comp``: ``x_e``
+is the compensation error ``b̂ − b``; on a side the edge steps by ``−k x_e``, around the
+estimated position (``|y| < side_margin``) the position steps by ``+k_dz x_e``.
+
+Safeguards: no edge update while the voltage is saturated (the supply's current limit
+makes the model wrong; crossings still count, see the kernel), nothing while the
+estimator is told of a fault; each step is bounded; every estimate carries a confidence in [0, 1].
+
+The per-tick work is one numba-compiled kernel (:func:`kalman_tick`) on preallocated
+arrays; it allocates nothing.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
+from numba import njit
 
-from core.control.law import ControlLaw, DeadZone
+from core.control.law import DeadZone
 from core.design import THESIS_MODELS, THESIS_WEIGHTS, DiscreteModel, kalman_predictor_gain
 from core.design.lqg import ObserverWeights, disturbance_extended
+from core.estimation.models import Confidence, steady_state_per_volt
+
+LAWS = ("9.14", "9.15", "9.16")
+
+# parameter vector
+P_GAIN, P_MAXSTEP, P_MARGIN, P_DELAY, P_VLIM, P_DZMIN, P_DZMAX = 0, 1, 2, 3, 4, 5, 6
+P_LAW, P_NHALF, P_DZGAIN, P_DZMAXSTEP = 7, 8, 9, 10
+N_P = 11
+# state vector
+S_BU, S_BL, S_DZ, S_ARMED, S_HIST_K, S_UP_N, S_UP_K, S_DN_N, S_DN_K = range(9)
+S_NU, S_NL, S_NDZ, S_TICKS, S_CAND, S_HAS_CAND, S_PREV_SIGN = 9, 10, 11, 12, 13, 14, 15
+N_S = 16
+HIST = 64
+
+
+class _Law(Protocol):
+    @property
+    def compensation_v(self) -> float: ...
 
 
 @dataclass(frozen=True)
 class KalmanAdaptationConfig:
-    """Gains and bounds of the adaptation law."""
+    """Gains and bounds of the adaptation law.
 
-    edge_gain: float = 0.002  # fraction of the error taken per sample
-    max_edge_step_v: float = 0.002  # bound on one sample's edge change [V]
-    side_margin_deg: float = 1.5  # edges update only this far from the dead-zone
+    Attributes
+    ----------
+    law : "9.14", "9.15" or "9.16"
+    edge_gain : fraction of the edge error taken per sample (9.15/9.16) or ``k`` [1] (9.14)
+    max_edge_step_v : bound on one sample's edge change [V]
+    side_margin_deg : edges update only this far from the estimated position [deg]
+    n_crossings : dead-zone crossings averaged (half up, half down)
+    delay_samples : delay compensation of eq. 9.16 [samples]
+    voltage_limit_v : no update at or beyond this |v| [V]
+    min_dzpos_deg, max_dzpos_deg : bounds of the position estimate [deg]
+    dz_gain_deg_per_v : ``k`` of the 9.14 position update [deg/V per sample]
+    max_dz_step_deg : bound on one sample's position change in 9.14 [deg]
+    """
+
+    law: str = "9.16"
+    edge_gain: float = 0.002
+    max_edge_step_v: float = 0.002
+    side_margin_deg: float = 1.5
     n_crossings: int = 8
-    delay_samples: int = 4
+    delay_samples: int = 2
     voltage_limit_v: float = 12.0
     min_dzpos_deg: float = 0.0
     max_dzpos_deg: float = 40.0
+    dz_gain_deg_per_v: float = 0.002
+    max_dz_step_deg: float = 0.005
+
+    def __post_init__(self) -> None:
+        if self.law not in LAWS:
+            raise ValueError(f"law={self.law!r}: use one of {', '.join(LAWS)}")
+        if not 0 < self.edge_gain <= 1:
+            raise ValueError(f"edge_gain must be in (0, 1], got {self.edge_gain}")
+        if self.n_crossings < 2:
+            raise ValueError(f"n_crossings must be >= 2, got {self.n_crossings}")
+        if not 0 <= self.delay_samples < HIST - 1:
+            raise ValueError(f"delay_samples must be in [0, {HIST - 2}], got {self.delay_samples}")
 
 
-@dataclass(frozen=True)
-class Confidence:
-    """Confidence in each estimate, 0 (none) … 1 (well supported)."""
+@njit(cache=True)
+def _observe(j: int, y: float, u: float, phi: np.ndarray, vec: np.ndarray, x: np.ndarray) -> float:
+    """x ← Φ x + Γ u + K (y − C x) for observer j in place; returns its x_e."""
+    m = phi.shape[1]
+    e = y
+    for q in range(m):
+        e -= vec[j, 1, q] * x[j, q]
+    for k in range(m):
+        acc = vec[j, 0, k] * u + vec[j, 2, k] * e
+        for q in range(m):
+            acc += phi[j, k, q] * x[j, q]
+        x[2, k] = acc
+    for k in range(m):
+        x[j, k] = x[2, k]
+    return x[j, m - 1]
 
-    b_u: float
-    b_l: float
-    dzpos: float
+
+@njit(cache=True)
+def _clip(a: float, lim: float) -> float:
+    if a > lim:
+        return lim
+    if a < -lim:
+        return -lim
+    return a
 
 
-class _Observer:
-    def __init__(self, model: DiscreteModel, weights: ObserverWeights) -> None:
-        phi, gam, c = disturbance_extended(model)
-        k, _, _ = kalman_predictor_gain(model, weights)
-        self.phi = np.ascontiguousarray(phi)
-        self.gam = gam.ravel().copy()
-        self.c = c.ravel().copy()
-        self.k = k.ravel().copy()
-        x_per_u = np.linalg.solve(np.eye(model.n_states) - model.A, model.B)
-        self.g0 = float((model.C @ x_per_u).ravel()[0])
-        self.x = np.zeros(phi.shape[0])
+@njit(cache=True)
+def kalman_tick(
+    angle_deg: float,
+    v: float,
+    u_d: float,
+    fault: bool,
+    p: np.ndarray,
+    phi: np.ndarray,
+    vec: np.ndarray,
+    x: np.ndarray,
+    s: np.ndarray,
+    buf: np.ndarray,
+) -> bool:
+    """One tick of both observers and the update law; True when an estimate changed.
 
-    def reset(self, y: float, b: float) -> None:
-        n = self.x.shape[0] - 1
-        self.x[:] = 0.0
-        self.x[n] = -b
-        # steady state for y with the disturbance -b and input u = b + y/g0
-        self.x[:n] = 0.0
-
-    def update(self, y: float, u: float) -> float:
-        e = y - float(self.c @ self.x)
-        self.x = self.phi @ self.x + self.gam * u + self.k * e
-        return float(self.x[-1])
+    Parameters
+    ----------
+    angle_deg : measured angle [deg]; v : applied (compensated) voltage [V];
+    u_d : linear controller output [V] (9.14's input)
+    p : parameters (``P_*``); phi : (2, m, m) extended Φ per side (0 above, 1 below);
+    vec : (2, 3, m) rows Γ, C, K per side; x : (3, m) observer states and a scratch row;
+    s : state (``S_*``); buf : angle history (HIST) then up and down crossing rings
+    """
+    law = p[P_LAW]
+    dz = s[S_DZ]
+    y = angle_deg - dz
+    u = u_d if law == 14.0 else v
+    xa = _observe(0, y, u, phi, vec, x)
+    xb = _observe(1, y, u, phi, vec, x)
+    hk = int(s[S_HIST_K])
+    buf[hk] = angle_deg
+    s[S_HIST_K] = (hk + 1) % HIST
+    s[S_TICKS] += 1.0
+    if fault:
+        return False
+    # while saturated (current-limited) the edges do not move; the crossing timing
+    # still counts: up and down crossings saturate alike and their lags cancel
+    free = abs(v) < p[P_VLIM] - 1e-9
+    margin = p[P_MARGIN]
+    gain = p[P_GAIN]
+    lim = p[P_MAXSTEP]
+    changed = False
+    if law == 14.0:
+        if not free:
+            return False
+        if y > margin:
+            s[S_BU] = max(1e-3, s[S_BU] - _clip(gain * xa, lim))
+            s[S_NU] += 1.0
+            changed = True
+        elif y < -margin:
+            s[S_BL] = min(-1e-3, s[S_BL] - _clip(gain * xb, lim))
+            s[S_NL] += 1.0
+            changed = True
+        else:
+            xe = xa if y >= 0.0 else xb
+            step = _clip(p[P_DZGAIN] * xe, p[P_DZMAXSTEP])
+            s[S_DZ] = min(p[P_DZMAX], max(p[P_DZMIN], dz + step))
+            s[S_NDZ] += 1.0
+            changed = True
+        return changed
+    armed = s[S_ARMED]
+    # coming down from above the upper observer's x_e (−b_u < 0) turns positive; coming
+    # up from below the lower observer's x_e (−b_l > 0) turns negative. A Schmitt
+    # trigger: the crossing is the angle at the watched x_e's last change of sign before
+    # it passes half the other side's edge with the new sign (the angle of the change of
+    # sign within ``side_margin`` of the estimated position), so noise about zero, swings at a side
+    # and a short swing at the start of a saturated step cannot make a crossing.
+    if armed != 0.0:
+        xw = xa if armed > 0.0 else xb
+        new_sign = xw > 0.0 if armed > 0.0 else xw < 0.0
+        if not new_sign:
+            s[S_PREV_SIGN] = 0.0
+        elif s[S_PREV_SIGN] == 0.0:
+            d = int(p[P_DELAY]) if law == 16.0 else 0
+            pos = buf[(hk - d + HIST) % HIST]
+            if abs(pos - dz) < margin:
+                s[S_CAND] = pos
+                s[S_PREV_SIGN] = 1.0
+        thr = 0.5 * (-s[S_BL] if armed > 0.0 else s[S_BU])
+        if s[S_PREV_SIGN] != 0.0 and abs(xw) > thr:
+            nh = int(p[P_NHALF])
+            if armed > 0.0:  # a downward crossing
+                base, kk, nn = HIST + nh, S_DN_K, S_DN_N
+            else:
+                base, kk, nn = HIST, S_UP_K, S_UP_N
+            i = int(s[kk])
+            buf[base + i] = s[S_CAND]
+            s[kk] = (i + 1) % nh
+            s[nn] = min(float(nh), s[nn] + 1.0)
+            s[S_ARMED] = 0.0
+            s[S_PREV_SIGN] = 0.0
+            n_up, n_dn = int(s[S_UP_N]), int(s[S_DN_N])
+            if n_up > 0 and n_dn > 0:
+                m_up = 0.0
+                for q in range(n_up):
+                    m_up += buf[HIST + q]
+                m_dn = 0.0
+                for q in range(n_dn):
+                    m_dn += buf[HIST + nh + q]
+                est = 0.5 * (m_up / n_up + m_dn / n_dn)
+                s[S_DZ] = min(p[P_DZMAX], max(p[P_DZMIN], est))
+                changed = True
+            s[S_NDZ] += 1.0
+    # a side arms the trigger; a pending crossing from the other side may still confirm
+    # until the plate is three margins into the new side
+    pending = s[S_PREV_SIGN] != 0.0 and abs(y) < 3.0 * margin
+    if y > margin:
+        if s[S_ARMED] == 0.0 or (s[S_ARMED] < 0.0 and not pending):
+            s[S_PREV_SIGN] = 0.0
+            s[S_ARMED] = 1.0
+        if free:
+            s[S_BU] = max(1e-3, s[S_BU] + _clip(gain * (-xa - s[S_BU]), lim))
+            s[S_NU] += 1.0
+            changed = True
+    elif y < -margin:
+        if s[S_ARMED] == 0.0 or (s[S_ARMED] > 0.0 and not pending):
+            s[S_PREV_SIGN] = 0.0
+            s[S_ARMED] = -1.0
+        if free:
+            s[S_BL] = min(-1e-3, s[S_BL] + _clip(gain * (-xb - s[S_BL]), lim))
+            s[S_NL] += 1.0
+            changed = True
+    return changed
 
 
 class KalmanDeadZoneEstimator:
-    """Estimator for :class:`~core.control.law.ControlLaw`'s hook (eq. 9.15/9.16)."""
+    """Estimator for :class:`~core.control.law.ControlLaw`'s hook (eqs. 9.14–9.16).
+
+    Parameters
+    ----------
+    initial : starting estimates (b_u [V], b_l [V], dzpos [deg])
+    config : gains, bounds and the update law
+    models : ``{"above", "below"}`` discrete models (default thesis Appendix A; see
+        :func:`core.estimation.models.scaled_models` for a known temperature)
+    weights : observer weights per side (default the thesis' observer weights)
+    """
 
     def __init__(
         self,
@@ -85,74 +268,108 @@ class KalmanDeadZoneEstimator:
         models: dict[str, DiscreteModel] | None = None,
         weights: dict[str, ObserverWeights] | None = None,
     ) -> None:
-        self.config = config or KalmanAdaptationConfig()
+        self.config = cfg = config or KalmanAdaptationConfig()
         models = models or THESIS_MODELS
         weights = weights or {s: THESIS_WEIGHTS[s].observer for s in ("above", "below")}
-        self.above = _Observer(models["above"], weights["above"])
-        self.below = _Observer(models["below"], weights["below"])
-        self.b_u = initial.b_u_v
-        self.b_l = initial.b_l_v
-        self.dzpos = initial.dzpos_deg
+        m = models["above"].n_states + 1
+        if models["below"].n_states + 1 != m:
+            raise ValueError("the above and below models must have the same order")
+        self._phi = np.zeros((2, m, m))
+        self._vec = np.zeros((2, 3, m))
+        self._x = np.zeros((3, m))
+        self._xu = np.zeros((2, m - 1))
+        self._g0 = np.zeros(2)
+        for j, side in enumerate(("above", "below")):
+            phi, gam, c = disturbance_extended(models[side])
+            k, _, _ = kalman_predictor_gain(models[side], weights[side])
+            self._phi[j] = phi
+            self._vec[j, 0] = gam.ravel()
+            self._vec[j, 1] = c.ravel()
+            self._vec[j, 2] = k.ravel()
+            self._xu[j], self._g0[j] = steady_state_per_volt(models[side])
+        self._p = np.zeros(N_P)
+        self._p[P_GAIN] = cfg.edge_gain
+        self._p[P_MAXSTEP] = cfg.max_edge_step_v
+        self._p[P_MARGIN] = cfg.side_margin_deg
+        self._p[P_DELAY] = cfg.delay_samples
+        self._p[P_VLIM] = cfg.voltage_limit_v
+        self._p[P_DZMIN] = cfg.min_dzpos_deg
+        self._p[P_DZMAX] = cfg.max_dzpos_deg
+        self._p[P_LAW] = float(cfg.law.split(".")[1])
+        self._p[P_NHALF] = max(1, cfg.n_crossings // 2)
+        self._p[P_DZGAIN] = cfg.dz_gain_deg_per_v
+        self._p[P_DZMAXSTEP] = cfg.max_dz_step_deg
+        self._s = np.zeros(N_S)
+        self._buf = np.zeros(HIST + 2 * int(self._p[P_NHALF]))
+        self._s[S_BU] = initial.b_u_v
+        self._s[S_BL] = initial.b_l_v
+        self._s[S_DZ] = initial.dzpos_deg
         self._started = False
-        self._prev_sign = 0.0
-        self._history: deque[float] = deque(maxlen=64)
-        self._up: deque[float] = deque(maxlen=max(1, self.config.n_crossings // 2))
-        self._down: deque[float] = deque(maxlen=max(1, self.config.n_crossings // 2))
-        self._updates_u = 0
-        self._updates_l = 0
         self.fault = False
+
+    @property
+    def b_u(self) -> float:
+        return float(self._s[S_BU])
+
+    @property
+    def b_l(self) -> float:
+        return float(self._s[S_BL])
+
+    @property
+    def dzpos(self) -> float:
+        return float(self._s[S_DZ])
 
     @property
     def estimate(self) -> DeadZone:
         return DeadZone(self.b_u, self.b_l, self.dzpos)
 
     @property
+    def disturbance_v(self) -> tuple[float, float]:
+        """The two observers' x_e (above, below) [V]."""
+        return float(self._x[0, -1]), float(self._x[1, -1])
+
+    @property
     def confidence(self) -> Confidence:
         n = self.config.n_crossings
+        dz = self._s[S_UP_N] + self._s[S_DN_N]
+        if self.config.law == "9.14":
+            dz = self._s[S_NDZ] / 50.0 * n
         return Confidence(
-            min(1.0, self._updates_u / 500.0),
-            min(1.0, self._updates_l / 500.0),
-            min(1.0, (len(self._up) + len(self._down)) / n),
+            min(1.0, float(self._s[S_NU]) / 500.0),
+            min(1.0, float(self._s[S_NL]) / 500.0),
+            min(1.0, float(dz) / n),
         )
 
-    def update(self, law: ControlLaw, angle_deg: float, voltage_v: float) -> DeadZone | None:
-        cfg = self.config
+    def _start(self, angle_deg: float) -> None:
+        """Observers at rest at the present angle with their x_e at the edge's value."""
         y = angle_deg - self.dzpos
-        self._history.append(angle_deg)
+        edges = (self.b_u, self.b_l)
+        law_14 = self.config.law == "9.14"
+        for j in range(2):
+            xe = 0.0 if law_14 else -edges[j]
+            self._x[j, :-1] = self._xu[j] * (y / self._g0[j])
+            self._x[j, -1] = xe
+        self._buf[:HIST] = angle_deg
+        self._started = True
+
+    def update(self, law: _Law, angle_deg: float, voltage_v: float) -> DeadZone | None:
+        """The hook: one tick's data in, new estimates (or ``None``) out."""
         if not self._started:
-            self.above.reset(y, self.b_u)
-            self.below.reset(y, self.b_l)
-            self._started = True
-        xa = self.above.update(y, voltage_v)
-        xb = self.below.update(y, voltage_v)
-        if self.fault or abs(voltage_v) >= cfg.voltage_limit_v - 1e-9:
-            return None
-        changed = False
-        if y > cfg.side_margin_deg:
-            step = float(
-                np.clip(cfg.edge_gain * (-xa - self.b_u), -cfg.max_edge_step_v, cfg.max_edge_step_v)
-            )
-            self.b_u = max(1e-3, self.b_u + step)
-            self._updates_u += 1
-            changed = True
-        elif y < -cfg.side_margin_deg:
-            step = float(
-                np.clip(cfg.edge_gain * (-xb - self.b_l), -cfg.max_edge_step_v, cfg.max_edge_step_v)
-            )
-            self.b_l = min(-1e-3, self.b_l + step)
-            self._updates_l += 1
-            changed = True
-        x_active = xa if law.region == "above" else xb
-        sign = 1.0 if x_active > 0 else -1.0
-        if self._prev_sign != 0.0 and sign != self._prev_sign:
-            d = cfg.delay_samples
-            hist = self._history
-            pos = hist[-1 - d] if len(hist) > d else hist[0]
-            # x_e > 0 below (−b_l > 0): a change from + to − is an upward crossing
-            (self._up if sign < 0 else self._down).append(pos)
-            if self._up and self._down:
-                est = 0.5 * (float(np.mean(self._up)) + float(np.mean(self._down)))
-                self.dzpos = float(np.clip(est, cfg.min_dzpos_deg, cfg.max_dzpos_deg))
-                changed = True
-        self._prev_sign = sign
-        return self.estimate if changed else None
+            self._start(angle_deg)
+        u_d = voltage_v - law.compensation_v
+        changed = kalman_tick(
+            angle_deg,
+            voltage_v,
+            u_d,
+            self.fault,
+            self._p,
+            self._phi,
+            self._vec,
+            self._x,
+            self._s,
+            self._buf,
+        )
+        if changed:
+            s = self._s
+            return DeadZone(float(s[S_BU]), float(s[S_BL]), float(s[S_DZ]))
+        return None

@@ -1,49 +1,65 @@
-"""Kalman disturbance-observer adaptation (eq. 9.15/9.16) in the closed loop on the simulator."""
+"""Kalman disturbance-observer adaptation (eqs. 9.14–9.16) in the closed loop on the simulator.
+
+Truth: the simulated unit's dead-zone edges (the voltages balancing its spring preloads,
+scaled with the armature resistance at the temperature) and its limp-home position.
+"""
 
 from typing import Any
 
+import numpy as np
 import pytest
 
+from app.commands.adapt import run_adaptation
 from core.control import DeadZone
-from core.control.factory import make_law
-from core.estimation import KalmanAdaptationConfig, KalmanDeadZoneEstimator
+from core.estimation import KalmanAdaptationConfig, KalmanDeadZoneEstimator, scaled_models
+from core.estimation.kalman import HIST, N_P, N_S, kalman_tick
 from core.plant import nominal_unit
-from hardware.simulated import SimulatedThrottle
 
 POOR = DeadZone(1.5, -1.5, 18.5)
 
 
-def _adapt(controller, seconds, temperature_c=20.0):
-    unit = nominal_unit()
-    est = KalmanDeadZoneEstimator(POOR)
-    law = make_law(controller, unit, POOR, temperature_c=temperature_c)
-    law.estimator = est
-    driver = SimulatedThrottle(unit, seed=1, temperature_c=temperature_c)
-    law.reset(driver.read().sensor1_deg)
-    for k in range(int(seconds * 1000)):
-        r = 14.0 if (k // 500) % 2 == 0 else 21.0  # 1 Hz square wave through the dead-zone
-        v = law.update(driver.read().sensor1_deg, r)
-        driver.write(v)
-        driver.step()
-    return unit, est
+def _within(run, edge_tol=0.05, dz_tol=0.2):
+    t, f = run.truth, run.final
+    assert f.b_u_v == pytest.approx(t.b_u_v, rel=edge_tol)
+    assert f.b_l_v == pytest.approx(t.b_l_v, rel=edge_tol)
+    assert f.dzpos_deg == pytest.approx(t.dzpos_deg, abs=dz_tol)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("controller", ["thesis"])
+@pytest.mark.parametrize("controller", ["thesis", "tuned"])
 def test_poor_initial_values_converge_within_10_s(controller):
-    unit, est = _adapt(controller, 10.0)
-    assert est.b_u == pytest.approx(unit.b_u_v, rel=0.05)
-    assert est.b_l == pytest.approx(unit.b_l_v, rel=0.05)
-    assert est.dzpos == pytest.approx(unit.limp_home_deg, abs=0.2)
-    c = est.confidence
+    run = run_adaptation(nominal_unit(), "kalman", POOR, duration_s=10.0, controller=controller)
+    _within(run)
+    assert run.converged_s is not None and run.converged_s <= 10.0
+    c = run.estimator_object.confidence
     assert min(c.b_u, c.b_l, c.dzpos) == 1.0
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("temperature_c", [120.0, -40.0])
+def test_adaptation_tracks_the_edges_at_temperature(temperature_c):
+    unit = nominal_unit()
+    run = run_adaptation(unit, "kalman", POOR, duration_s=12.0, temperature_c=temperature_c)
+    factor = unit.resistance_at(temperature_c) / unit.resistance_ohm
+    assert run.truth.b_u_v == pytest.approx(unit.b_u_v * factor)
+    assert abs(factor - 1) > 0.2  # the edges moved by more than 20 % …
+    _within(run)  # … and the estimates followed them
+
+
+def test_eq_9_14_moves_the_edges_towards_the_truth():
+    run = run_adaptation(
+        nominal_unit(), "kalman", POOR, duration_s=8.0, controller="thesis", kalman_law="9.14"
+    )
+    t, f = run.truth, run.final
+    assert abs(f.b_u_v - t.b_u_v) < abs(POOR.b_u_v - t.b_u_v) / 3
+    assert abs(f.b_l_v - t.b_l_v) < abs(POOR.b_l_v - t.b_l_v) / 3
+    assert abs(f.dzpos_deg - t.dzpos_deg) < abs(POOR.dzpos_deg - t.dzpos_deg)
+
+
 class _Law:
-    region = "above"
+    compensation_v = 0.0
 
 
-def test_no_update_while_saturated_and_steps_are_bounded():
+def test_no_update_while_saturated_or_faulted_and_steps_are_bounded():
     cfg = KalmanAdaptationConfig()
     est = KalmanDeadZoneEstimator(POOR, cfg)
     law: Any = _Law()
@@ -55,5 +71,49 @@ def test_no_update_while_saturated_and_steps_are_bounded():
     assert 0 < abs(est.b_u - before) <= 10 * cfg.max_edge_step_v + 1e-12
     est.fault = True
     frozen = est.estimate
-    est.update(law, 25.0, 1.0)
+    for _ in range(10):
+        assert est.update(law, 25.0, 1.0) is None
     assert est.estimate == frozen
+
+
+def test_an_exact_plant_at_rest_gives_the_edge():
+    """Driven by the thesis model itself with a constant disturbance −b, x_e → −b."""
+    models = scaled_models(1.0)
+    m = models["above"]
+    b_true = 0.9
+    est = KalmanDeadZoneEstimator(DeadZone(1.5, -1.5, 17.5), KalmanAdaptationConfig())
+    x = np.zeros(m.n_states)
+    law: Any = _Law()
+    v = b_true + 3.0 / m.dc_gain()  # rests 3° above the dead-zone
+    for _ in range(6000):
+        y = float((m.C @ x)[0])
+        est.update(law, 17.5 + y, v)
+        x = m.A @ x + m.B.ravel() * (v - b_true)
+    assert est.b_u == pytest.approx(b_true, abs=1e-3)
+    assert est.b_l == -1.5  # the other side never updated
+
+
+def test_crossings_average_up_and_down_and_reject_noise_about_zero():
+    """Synthetic x_e: a square wave whose up and down sign changes lag symmetrically."""
+    p = np.zeros(N_P)
+    p[:9] = [0.002, 0.002, 1.5, 0, 12.0, 0.0, 40.0, 15.0, 2]
+    s = np.zeros(N_S)
+    s[:3] = [1.0, -1.2, 18.0]
+    buf = np.zeros(HIST + 4)
+    # observers that ignore their input and hold x_e = (what we write into x)
+    phi = np.zeros((2, 2, 2))
+    phi[:, 1, 1] = 1.0
+    vec = np.zeros((2, 3, 2))
+    x = np.zeros((3, 2))
+    true_dz = 17.4
+    for _cycle in range(4):
+        for direction in (-1, 1):
+            for k in range(200):
+                a = true_dz + direction * (-4 + 8 * k / 199)  # sweep 8° through the zone
+                lag = -0.3 * direction  # x_e lags 0.3° behind the plate either way
+                xe = -1.0 if (a + lag) > true_dz else 1.2
+                if abs(a - true_dz) < 0.05 and k % 2:
+                    xe = -xe * 0.1  # a small noise flip about zero: below the trigger
+                x[:2, 1] = xe
+                kalman_tick(a, 0.0, 0.0, False, p, phi, vec, x, s, buf)
+    assert s[2] == pytest.approx(true_dz, abs=0.05)

@@ -1,0 +1,249 @@
+"""``throttlelab adapt``: online dead-zone adaptation on a simulated unit against its truth.
+
+The closed loop runs in lockstep at 1 ms with a 1 Hz square-wave reference through the
+dead-zone (``--low-deg`` ↔ ``--high-deg``), the chosen estimator in the control law's
+hook, from the given starting estimates. The truth is the unit's dead-zone edges at its
+temperature (they scale with the armature resistance) and its limp-home position.
+``converged_s`` is the time after which every estimate stays within 5 % (edges) and
+0.2° (position) to the end of the run (``null`` if it never does);
+``edges_converged_s`` the same for the edges alone (the spring torque).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from core.control import DeadZone
+from core.control.factory import CONTROLLERS, make_law
+from core.estimation import (
+    ESTIMATORS,
+    LAWS,
+    KalmanAdaptationConfig,
+    KalmanDeadZoneEstimator,
+    LyapunovTorqueEstimator,
+    RlsTorqueEstimator,
+    scaled_models,
+)
+from core.plant import UnitParams, resolve_unit
+
+EDGE_TOL = 0.05
+#: the issue's poor starting estimates
+POOR_START = DeadZone(1.5, -1.5, 18.5)
+DZPOS_TOL_DEG = 0.2
+
+
+@dataclass(frozen=True)
+class AdaptationRun:
+    """One adaptation run: final estimates, truth, convergence times, decimated history."""
+
+    estimator: str
+    controller: str
+    temperature_c: float
+    final: DeadZone
+    truth: DeadZone
+    converged_s: float | None
+    edges_converged_s: float | None
+    history: list[dict[str, float]] = field(default_factory=list)
+    law: Any = None
+    estimator_object: Any = None
+
+    @property
+    def errors_pct(self) -> dict[str, float]:
+        return {
+            "b_u_v": 100.0 * (self.final.b_u_v / self.truth.b_u_v - 1.0),
+            "b_l_v": 100.0 * (self.final.b_l_v / self.truth.b_l_v - 1.0),
+        }
+
+    @property
+    def dzpos_error_deg(self) -> float:
+        return self.final.dzpos_deg - self.truth.dzpos_deg
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "estimator": self.estimator,
+            "controller": self.controller,
+            "temperature_c": self.temperature_c,
+            "converged_s": self.converged_s,
+            "edges_converged_s": self.edges_converged_s,
+            "final": {
+                "b_u_v": self.final.b_u_v,
+                "b_l_v": self.final.b_l_v,
+                "dzpos_deg": self.final.dzpos_deg,
+            },
+            "truth": {
+                "b_u_v": self.truth.b_u_v,
+                "b_l_v": self.truth.b_l_v,
+                "dzpos_deg": self.truth.dzpos_deg,
+            },
+            "errors_pct": self.errors_pct,
+            "dzpos_error_deg": self.dzpos_error_deg,
+            "history": self.history,
+        }
+
+
+def true_dead_zone(unit: UnitParams, temperature_c: float) -> DeadZone:
+    """The unit's edges at a temperature (∝ R) and its limp-home position."""
+    f = unit.resistance_at(temperature_c) / unit.resistance_ohm
+    return DeadZone(unit.b_u_v * f, unit.b_l_v * f, unit.limp_home_deg)
+
+
+def make_estimator(
+    kind: str,
+    initial: DeadZone,
+    unit: UnitParams,
+    temperature_c: float,
+    kalman_law: str = "9.16",
+) -> Any:
+    """An estimator whose side models follow the known temperature (gain ∝ 1/R)."""
+    models = scaled_models(unit.resistance_ohm / unit.resistance_at(temperature_c))
+    if kind == "kalman":
+        cfg = KalmanAdaptationConfig(law=kalman_law, voltage_limit_v=unit.voltage_limit_v)
+        return KalmanDeadZoneEstimator(initial, cfg, models=models)
+    if kind == "rls":
+        return RlsTorqueEstimator(initial, models=models)
+    if kind == "lyapunov":
+        return LyapunovTorqueEstimator(initial, models=models)
+    raise ValueError(f"estimator={kind!r}: use one of {', '.join(ESTIMATORS)}")
+
+
+def _last_outside(flags: np.ndarray) -> float | None:
+    """Time [s] after which ``flags`` (in-tolerance per tick) stays true, else None."""
+    if not flags[-1]:
+        return None
+    bad = np.flatnonzero(~flags)
+    return 0.0 if bad.size == 0 else float((bad[-1] + 1) * 1e-3)
+
+
+def run_adaptation(
+    unit: UnitParams,
+    estimator: str = "kalman",
+    initial: DeadZone = POOR_START,
+    *,
+    duration_s: float = 10.0,
+    controller: str = "tuned",
+    temperature_c: float = 20.0,
+    seed: int = 1,
+    kalman_law: str = "9.16",
+    low_deg: float = 14.0,
+    high_deg: float = 21.0,
+    history_every_s: float = 0.1,
+) -> AdaptationRun:
+    """Run the closed loop with adaptation in lockstep on a simulated unit."""
+    from hardware.simulated import SimulatedThrottle
+
+    est = make_estimator(estimator, initial, unit, temperature_c, kalman_law)
+    law = make_law(controller, unit, initial, temperature_c=temperature_c)
+    law.estimator = est
+    truth = true_dead_zone(unit, temperature_c)
+    driver = SimulatedThrottle(unit, seed=seed, temperature_c=temperature_c)
+    law.reset(driver.read().sensor1_deg)
+    n = round(duration_s * 1000)
+    every = max(1, round(history_every_s * 1000))
+    ok_edges = np.zeros(n, dtype=bool)
+    ok_all = np.zeros(n, dtype=bool)
+    history: list[dict[str, float]] = []
+    for k in range(n):
+        r = low_deg if (k // 500) % 2 == 0 else high_deg
+        v = law.update(driver.read().sensor1_deg, r)
+        driver.write(v)
+        driver.step()
+        bu, bl, dz = est.b_u, est.b_l, est.dzpos
+        e = abs(bu / truth.b_u_v - 1) <= EDGE_TOL and abs(bl / truth.b_l_v - 1) <= EDGE_TOL
+        ok_edges[k] = e
+        ok_all[k] = e and abs(dz - truth.dzpos_deg) <= DZPOS_TOL_DEG
+        if (k + 1) % every == 0:
+            history.append({"t_s": (k + 1) * 1e-3, "b_u_v": bu, "b_l_v": bl, "dzpos_deg": dz})
+    return AdaptationRun(
+        estimator,
+        controller,
+        temperature_c,
+        est.estimate,
+        truth,
+        _last_outside(ok_all),
+        _last_outside(ok_edges),
+        history,
+        law,
+        est,
+    )
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``adapt`` sub-command."""
+    p = subparsers.add_parser(
+        "adapt",
+        help="online dead-zone adaptation (Kalman, RLS, Lyapunov) against the unit's truth",
+        description=(
+            "Run the closed loop on a simulated unit with a 1 Hz square-wave reference "
+            "through the dead-zone and an adaptation law in the control law's hook; print "
+            "the estimates, their errors against the unit's truth and the convergence time."
+        ),
+    )
+    p.add_argument("--unit", default="nominal", help="nominal or spread:SEED:INDEX")
+    p.add_argument("--estimator", default="kalman", help=f"one of {', '.join(ESTIMATORS)}")
+    p.add_argument("--kalman-law", default="9.16", help=f"one of {', '.join(LAWS)}")
+    p.add_argument("--init-b-u", type=float, default=1.5, help="starting b_u [V] (> 0)")
+    p.add_argument("--init-b-l", type=float, default=-1.5, help="starting b_l [V] (< 0)")
+    p.add_argument("--init-dzpos", type=float, default=18.5, help="starting position [deg]")
+    p.add_argument("--duration-s", type=float, default=10.0, help="run time [s]")
+    p.add_argument("--controller", default="tuned", help=f"one of {', '.join(CONTROLLERS)}")
+    p.add_argument("--temperature-c", type=float, default=20.0, help="unit temperature [°C]")
+    p.add_argument("--seed", type=int, default=1, help="seed of the sensor noise")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=run)
+
+
+def _check(args: argparse.Namespace) -> UnitParams:
+    if args.estimator not in ESTIMATORS:
+        raise ValueError(f"--estimator: {args.estimator!r} is not one of {', '.join(ESTIMATORS)}")
+    if args.kalman_law not in LAWS:
+        raise ValueError(f"--kalman-law: {args.kalman_law!r} is not one of {', '.join(LAWS)}")
+    if args.controller not in CONTROLLERS:
+        raise ValueError(
+            f"--controller: {args.controller!r} is not one of {', '.join(CONTROLLERS)}"
+        )
+    if not (np.isfinite(args.init_b_u) and 0 < args.init_b_u <= 12):
+        raise ValueError(f"--init-b-u: {args.init_b_u} must be in (0, 12] V")
+    if not (np.isfinite(args.init_b_l) and -12 <= args.init_b_l < 0):
+        raise ValueError(f"--init-b-l: {args.init_b_l} must be in [-12, 0) V")
+    if not (np.isfinite(args.init_dzpos) and 0 < args.init_dzpos < 40):
+        raise ValueError(f"--init-dzpos: {args.init_dzpos} must be in (0, 40) deg")
+    if not (np.isfinite(args.duration_s) and 0.1 <= args.duration_s <= 600):
+        raise ValueError(f"--duration-s: {args.duration_s} must be in [0.1, 600] s")
+    if not -40.0 <= args.temperature_c <= 120.0:
+        raise ValueError(f"--temperature-c: {args.temperature_c} is outside -40…120 °C")
+    try:
+        return resolve_unit(args.unit)
+    except ValueError as exc:
+        raise ValueError(f"--unit: {exc}") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Adapt and print."""
+    unit = _check(args)
+    initial = DeadZone(args.init_b_u, args.init_b_l, args.init_dzpos)
+    res = run_adaptation(
+        unit,
+        args.estimator,
+        initial,
+        duration_s=args.duration_s,
+        controller=args.controller,
+        temperature_c=args.temperature_c,
+        seed=args.seed,
+        kalman_law=args.kalman_law,
+    )
+    data = {"unit": unit.serial, **res.to_dict()}
+    if args.json:
+        print(json.dumps(data, indent=2))
+        return 0
+    f, t, e = res.final, res.truth, res.errors_pct
+    print(f"Adaptation on {unit.serial}: {args.estimator} with the {args.controller} controller")
+    print(f"b_u {f.b_u_v:.4f} V (true {t.b_u_v:.4f}, {e['b_u_v']:+.2f} %)")
+    print(f"b_l {f.b_l_v:.4f} V (true {t.b_l_v:.4f}, {e['b_l_v']:+.2f} %)")
+    print(f"dzpos {f.dzpos_deg:.3f} deg (true {t.dzpos_deg:.3f}, {res.dzpos_error_deg:+.3f})")
+    print(f"converged after {res.converged_s} s (edges alone {res.edges_converged_s} s)")
+    return 0
