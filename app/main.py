@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
 from fastapi import APIRouter, FastAPI
 from fastapi.routing import APIRoute
@@ -74,6 +75,50 @@ def _docstrings_as_summaries(router: APIRouter) -> None:
             route.summary = route.description.strip().splitlines()[0].rstrip(".")
 
 
+def _document_both_422_shapes(app: FastAPI) -> None:
+    """Every 422 is documented as either shape it can take: FastAPI's request-validation
+    list (``HTTPValidationError``) or a domain check's ``ErrorOut`` naming the field."""
+    from fastapi.openapi.utils import get_openapi
+
+    from app.api.schemas import ErrorOut
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema:
+            return app.openapi_schema
+        schema = get_openapi(
+            title=app.title, version=app.version, description=app.description, routes=app.routes
+        )
+        components = schema.setdefault("components", {}).setdefault("schemas", {})
+        components.setdefault(
+            "ErrorOut", ErrorOut.model_json_schema(ref_template="#/components/schemas/{model}")
+        )
+        either = {
+            "anyOf": [
+                {"$ref": "#/components/schemas/HTTPValidationError"},
+                {"$ref": "#/components/schemas/ErrorOut"},
+            ]
+        }
+        needs_validation_error = False
+        for item in schema.get("paths", {}).values():
+            for op in item.values():
+                if not isinstance(op, dict) or "422" not in op.get("responses", {}):
+                    continue
+                op["responses"]["422"]["content"] = {"application/json": {"schema": either}}
+                needs_validation_error = True
+        if needs_validation_error and "HTTPValidationError" not in components:
+            from fastapi.openapi.utils import (
+                validation_error_definition,
+                validation_error_response_definition,
+            )
+
+            components["ValidationError"] = validation_error_definition
+            components["HTTPValidationError"] = validation_error_response_definition
+        app.openapi_schema = schema
+        return schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
+
+
 def create_app(settings: Settings | None = None, *, store: Store | None = None) -> FastAPI:
     """The ThrottleLab application for ``settings`` (default: from the environment)."""
     settings = settings or Settings()
@@ -101,6 +146,7 @@ def create_app(settings: Settings | None = None, *, store: Store | None = None) 
         _docstrings_as_summaries(module.router)
         app.include_router(module.router)
     app.add_middleware(RequestMetrics, metrics=ctx.metrics)
+    _document_both_422_shapes(app)
     frontend = settings.frontend_dir
     if frontend.is_dir() and (frontend / "index.html").is_file():
         app.mount("/", StaticFiles(directory=frontend, html=True), name="frontend")

@@ -36,11 +36,5 @@ def test_fuzz_no_server_error(tally: FuzzTally) -> None:
     assert tally.http_5xx == 0, tally.report()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="422 bodies disagree with the documented 422 schema (reported to the lead): "
-    "domain 422s are ErrorOut {detail: str, field} where HTTPValidationError is documented, "
-    "and the jobs routes document ErrorOut where FastAPI's request validation answers",
-)
 def test_fuzz_answers_match_their_schema(tally: FuzzTally) -> None:
     assert tally.schema_violations == 0, tally.report()

@@ -93,7 +93,10 @@ def test_serve_demo_with_a_simulated_unit(tmp_path: Path) -> None:
             )
             assert made.status_code == 201, made.text
             assert client.get("/api/units", headers=auth).json()[-1]["serial"] == "ETB-LIVE"
-            assert "docs" in client.get("/").text
+            root = client.get("/").text
+            # the dashboard when it has been built, else the index page linking /docs
+            built = (Path(__file__).resolve().parents[3] / "frontend/dist/index.html").is_file()
+            assert ('<div id="root">' in root) if built else ("docs" in root)
     finally:
         server.send_signal(signal.SIGINT)
         try:
