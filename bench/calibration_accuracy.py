@@ -1,0 +1,130 @@
+"""Start-up calibration accuracy per method, and the cost of one adaptation tick.
+
+1. Each calibration method (open-loop, closed-loop, controller) on the nominal unit and
+   on N units of the spread (``spread:SEED:i``): pass = experiment time ≤ 300 ms and
+   K_u, K_l, b_u, b_l within 5 % of eq. 5.1 fitted to the unit's friction-free static
+   map over the angle range the method used. Prints pass rates and median |errors|.
+2. The Kalman adaptation tick (compiled kernel through the hook) against the same two
+   observers and update law written with numpy (the previous implementation's form).
+
+Run: .venv/bin/python bench/calibration_accuracy.py [--units 200] [--seed 7] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import numpy as np
+
+from app.calibration_runner import calibrate
+from core.calibration import METHODS, CalibrationError, truth_fit
+from core.control import DeadZone
+from core.estimation import KalmanDeadZoneEstimator
+from core.plant import UnitParams, draw_unit, nominal_unit
+from hardware.simulated import SimulatedThrottle
+
+
+def _errors(unit: UnitParams, method: str) -> tuple[float, dict[str, float]] | None:
+    try:
+        run = calibrate(SimulatedThrottle(unit, seed=2), method)
+    except CalibrationError:
+        return None
+    errs: dict[str, float] = {}
+    for r in run.side_results:
+        K, b = truth_fit(unit, r.range_deg)
+        k = "u" if r.side == "upper" else "l"
+        errs[f"K_{k}"] = 100 * (r.K / K - 1)
+        errs[f"b_{k}"] = 100 * (r.b_v / b - 1)
+    return run.duration_ms, errs
+
+
+def accuracy(n_units: int, seed: int) -> None:
+    units = [nominal_unit()] + [draw_unit(seed, i) for i in range(n_units)]
+    print(f"calibration: nominal + {n_units} units of spread:{seed}:i (5 %, 300 ms)")
+    for method in METHODS:
+        ok, ok_acc, fails, worst = 0, 0, 0, []
+        nominal: Any = None
+        t0 = time.perf_counter()
+        for j, u in enumerate(units):
+            res = _errors(u, method)
+            if res is None:
+                fails += 1
+                continue
+            dur, errs = res
+            mx = max(abs(e) for e in errs.values())
+            worst.append(mx)
+            if j == 0:
+                nominal = (dur, errs)
+                continue
+            ok_acc += mx <= 5.0
+            ok += mx <= 5.0 and dur <= 300.0
+        wall = time.perf_counter() - t0
+        nd, ne = nominal if nominal else (float("nan"), {})
+        med = f"{np.median(worst):.3g} %" if worst else "n/a"
+        print(
+            f"  {method:12s} nominal {'failed' if nominal is None else f'{nd:.0f} ms'} "
+            + " ".join(f"{k} {v:+.3g}%" for k, v in ne.items())
+            + f" | spread: accurate {ok_acc}/{n_units}, accurate and ≤300 ms {ok}/{n_units}, "
+            f"failed runs {fails}, median max|err| {med} ({wall:.0f} s)"
+        )
+
+
+def _numpy_tick(est: KalmanDeadZoneEstimator, angle: float, v: float) -> None:
+    """The same two observers and edge law with numpy arrays (allocating per tick)."""
+    y = angle - est.dzpos
+    for j in range(2):
+        phi, gam, c, k = est._phi[j], est._vec[j, 0], est._vec[j, 1], est._vec[j, 2]
+        x = est._x[j]
+        e = y - float(c @ x)
+        est._x[j] = phi @ x + gam * v + k * e
+    xa, xb = est._x[0, -1], est._x[1, -1]
+    if y > 1.5:
+        est._s[0] += float(np.clip(0.002 * (-xa - est._s[0]), -0.002, 0.002))
+    elif y < -1.5:
+        est._s[1] += float(np.clip(0.002 * (-xb - est._s[1]), -0.002, 0.002))
+
+
+class _Law:
+    compensation_v = 0.0
+
+
+def tick_cost(n: int = 100_000) -> None:
+    est = KalmanDeadZoneEstimator(DeadZone(1.5, -1.5, 18.5))
+    law: Any = _Law()
+    rng = np.random.default_rng(0)
+    angles = 17.5 + 4 * np.sign(np.sin(np.arange(n) * 2 * np.pi / 1000)) + rng.normal(0, 0.02, n)
+    volts = rng.normal(0, 1, n)
+    est.update(law, float(angles[0]), 0.0)  # compile
+    out = {}
+    for name in ("compiled", "numpy"):
+        ts = np.empty(n)
+        for i in range(n):
+            a, v = float(angles[i]), float(volts[i])
+            t = time.perf_counter_ns()
+            if name == "compiled":
+                est.update(law, a, v)
+            else:
+                _numpy_tick(est, a, v)
+            ts[i] = time.perf_counter_ns() - t
+        out[name] = (np.median(ts) / 1e3, np.percentile(ts, 99) / 1e3)
+        print(f"  {name:9s} median {out[name][0]:.2f} µs, p99 {out[name][1]:.2f} µs")
+    print(f"  ratio numpy/compiled (median) {out['numpy'][0] / out['compiled'][0]:.1f}x")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--units", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--quick", action="store_true", help="10 units, 20 000 ticks")
+    ap.add_argument("--no-calibration", action="store_true")
+    a = ap.parse_args()
+    print("adaptation tick (Kalman eq. 9.16 through the hook):")
+    tick_cost(20_000 if a.quick else 100_000)
+    if not a.no_calibration:
+        accuracy(10 if a.quick else a.units, a.seed)
+
+
+if __name__ == "__main__":
+    main()
