@@ -194,7 +194,10 @@ class UnitRuntime:
         try:
             info = self._ready.result(timeout_s)
         except RuntimeStartError:
+            # a refused worker must not linger: give it 5 s to exit by itself, then kill it
             proc.join(5)
+            if proc.is_alive():
+                self._kill()
             raise
         except TimeoutError:
             self._kill()
