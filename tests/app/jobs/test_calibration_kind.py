@@ -1,0 +1,35 @@
+"""The calibration job kind over REST: a partial parameter set from a simulated unit."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.app.api.conftest import Api, register_unit
+from tests.app.jobs.fixtures import lapi, start, wait
+
+__all__ = ["lapi"]
+
+
+def test_calibration_job_returns_sensor_calibration_and_dead_zone(lapi: Api) -> None:
+    api = lapi
+    kinds = {k["name"] for k in api.client.get("/api/jobs/kinds", headers=api.operator).json()}
+    assert "calibration" in kinds
+    unit_id = register_unit(api)
+    bad = start(api, unit_id, "calibration", method="guesswork")
+    assert bad.status_code == 422 and "inputs.method" in bad.text
+    job = wait(api, start(api, unit_id, "calibration", method="closed-loop").json()["id"])
+    assert job["status"] == "done", job["error"]
+    assert job["progress_percent"] == 100
+    m = job["metrics"]
+    # the sensors' scaling is measured at the stops: 4.92 deg/V on the simulated unit
+    assert m["scale_deg_per_v"] == pytest.approx(4.92, rel=0.01)
+    assert m["redundant_scale_deg_per_v"] == pytest.approx(-4.92, rel=0.01)
+    assert abs(m["limp_home_error_deg"]) < 0.1
+    assert {r["side"] for r in m["results"]} == {"lower", "upper"}
+    result = api.client.get(f"/api/jobs/{job['id']}/result", headers=api.operator).json()
+    content = result["result"]
+    sc = content["sensor_calibration"]
+    # angle = deg_per_v * volts + offset reproduces the stops
+    assert sc["primary_deg_per_v"] == pytest.approx(m["scale_deg_per_v"])
+    assert content["dead_zone"]["b_u_v"] > 0 > content["dead_zone"]["b_l_v"]
+    assert result["has_trace"]
