@@ -1,4 +1,4 @@
-"""The calibration job kind over REST: a partial parameter set from a simulated unit."""
+"""The optional job kinds over REST: calibration and limit-cycle analysis on a simulated unit."""
 
 from __future__ import annotations
 
@@ -33,3 +33,18 @@ def test_calibration_job_returns_sensor_calibration_and_dead_zone(lapi: Api) -> 
     assert sc["primary_deg_per_v"] == pytest.approx(m["scale_deg_per_v"])
     assert content["dead_zone"]["b_u_v"] > 0 > content["dead_zone"]["b_l_v"]
     assert result["has_trace"]
+
+
+def test_limit_cycle_job_predicts_and_simulates(lapi: Api) -> None:
+    api = lapi
+    unit_id = register_unit(api)
+    bad = start(api, unit_id, "limit_cycle", offset_deg=5.0)
+    assert bad.status_code == 422 and "inputs.offset_deg" in bad.text
+    job = wait(api, start(api, unit_id, "limit_cycle", offset_deg=0.5, record_s=1.0).json()["id"])
+    assert job["status"] == "done", job["error"]
+    m = job["metrics"]
+    assert m["estimate_dzpos_deg"] - m["true_dzpos_deg"] == pytest.approx(0.5)
+    assert m["simulated"]["amplitude_deg"] > 0.15  # the thesis' case does oscillate
+    assert m["predicted"] and len(m["nyquist"]["omega_rad_s"]) == len(m["nyquist"]["re"])
+    result = api.client.get(f"/api/jobs/{job['id']}/result", headers=api.operator).json()
+    assert result["result"]["evidence"]["limit_cycle"]["offset_deg"] == 0.5

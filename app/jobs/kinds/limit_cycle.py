@@ -1,0 +1,70 @@
+"""``limit_cycle``: describing-function prediction of the limit cycle near the dead-zone
+against the same case simulated in closed loop (thesis §8, §11), on a simulator of the unit.
+
+The case: hold at ``start_deg``, step to the *estimated* dead-zone position with the
+estimate off the true one by ``offset_deg`` (thesis Fig. 51: 21° → 18° with 0.5°). The
+metrics are :meth:`app.analysis_runner.LimitCycleResult.to_dict` (predictions, the
+measured oscillation, diagnostics and the Nyquist / −1/N(A) plot data); the result is
+the ``evidence.limit_cycle`` section of a parameter set.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field
+
+from app.jobs.base import JobContext, JobInputs, JobKind, JobOutcome, UnitInfo
+from app.jobs.base import json_clean as clean
+from app.store import Conflict
+
+
+class LimitCycleInputs(JobInputs):
+    offset_deg: float = Field(
+        default=0.5, ge=-2.0, le=2.0, description="dead-zone position estimate error [deg]"
+    )
+    compensation: Literal["hard", "soft"] = "hard"
+    controller: Literal["thesis", "tuned"] = "thesis"
+    record_s: float = Field(default=2.0, ge=0.5, le=10.0, description="recorded time [s]")
+
+
+def _prepare(app: Any, unit: UnitInfo, inputs: LimitCycleInputs) -> None:
+    if not unit.simulated:
+        raise Conflict(
+            f"unit {unit.id} is a {unit.connection_kind} unit; the limit-cycle job runs on a "
+            "simulator of the unit and needs a simulated unit"
+        )
+
+
+def run_limit_cycle_job(job: JobContext, inputs: LimitCycleInputs) -> JobOutcome:
+    from app.analysis_runner import LimitCycleCase, run_limit_cycle
+    from core.plant import resolve_unit
+
+    unit = job.unit
+    job.progress(0.0, force=True)
+    case = LimitCycleCase(
+        offset_deg=inputs.offset_deg,
+        compensation=inputs.compensation,
+        controller=inputs.controller,
+        temperature_c=unit.temperature_c,
+        seed=unit.seed,
+        record_s=inputs.record_s,
+    )
+    job.check()
+    report = clean(run_limit_cycle(resolve_unit(unit.address), case).to_dict())
+    job.progress(100.0, force=True)
+    evidence = {
+        key: report[key]
+        for key in ("offset_deg", "compensation", "controller", "predicted", "simulated")
+    }
+    return JobOutcome(metrics=report, result={"evidence": {"limit_cycle": evidence}})
+
+
+KIND = JobKind(
+    name="limit_cycle",
+    summary="describing-function limit-cycle prediction against the simulated loop",
+    inputs=LimitCycleInputs,
+    run=run_limit_cycle_job,
+    prepare=_prepare,
+    target="simulated",
+)
