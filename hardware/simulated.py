@@ -1,7 +1,8 @@
 """``SimulatedThrottle``: the core plant wrapped with sensors, noise, faults and a seeded RNG.
 
 Lockstep: ``step()`` advances exactly one sample; there is no wall clock inside. The
-order per sample is ``read()`` (the sample at the current time), ``write(v)`` (the
+order per sample is ``read()`` (the sample at the current time: one ADC conversion per
+sample, so reading twice before ``step()`` gives the same values), ``write(v)`` (the
 voltage for the coming sample), ``step()``. The same seed gives the same trace, bit for
 bit.
 
@@ -100,6 +101,7 @@ class SimulatedThrottle(ThrottleDriver):
         self._noise_sigma_deg = self.unit.noise_amplitude_deg / 3.0
         self._noise = np.empty((0, 2))
         self._noise_pos = 0
+        self._tick_noise: tuple[float, float] | None = None
         self._x = np.zeros(N_STATE)
         start = self.unit.limp_home_deg if start_deg is None else float(start_deg)
         if not self.unit.lower_stop_deg <= start <= self.unit.upper_stop_deg:
@@ -140,10 +142,13 @@ class SimulatedThrottle(ThrottleDriver):
 
     def read(self) -> Sample:
         theta = self._measured_deg
-        if self.noise:
-            n1, n2 = self._next_noise()
-        else:
+        if not self.noise:
             n1 = n2 = 0.0
+        else:
+            # one ADC conversion per sample: reading twice in a sample gives the same values
+            if self._tick_noise is None:
+                self._tick_noise = self._next_noise()
+            n1, n2 = self._tick_noise
         u = self.unit
         v1 = u.sensor1_offset_v + u.sensor1_slope_v_per_deg * (theta + n1)
         v2 = u.sensor2_offset_v + u.sensor2_slope_v_per_deg * (theta + n2)
@@ -175,6 +180,7 @@ class SimulatedThrottle(ThrottleDriver):
         )
 
     def step(self) -> None:
+        self._tick_noise = None
         v = self._limited(self._command_v) if self._enabled else 0.0
         m = self._model
         self._measured_deg = advance(
@@ -217,6 +223,7 @@ class SimulatedThrottle(ThrottleDriver):
             theta,
             current,
         )
+        self._tick_noise = None
         if u.size:
             self._measured_deg = float(theta[-1])
             self._applied_v = float(u[-1])

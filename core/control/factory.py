@@ -11,8 +11,9 @@ feed-forward through the model's steady state, feedback of the observer's
 input-disturbance estimate (which is the integral action that breaks friction),
 clamping anti-windup and soft compensation over ±0.6° (the overlap band: inside it the
 compensation follows the springs' falling torque instead of jumping). On the nominal
-unit it passes 13 of the 16 battery steps; the misses are steps through the dead-zone
-(see issue 3's notes).
+unit it passes 10 to 12 of the 16 battery steps depending on the noise seed: every
+"above" step, three of the four "below" ones, and one to three of the six steps through
+the dead-zone (see issue 3's notes).
 """
 
 from __future__ import annotations

@@ -16,6 +16,15 @@ def _trace(seed: int, n: int = 500) -> list[tuple[float, float]]:
     return out
 
 
+def test_one_conversion_per_sample():
+    sim = SimulatedThrottle(seed=3)
+    a, b = sim.read(), sim.read()
+    assert (a.sensor1_v, a.sensor2_v) == (b.sensor1_v, b.sensor2_v)
+    sim.step()
+    c = sim.read()
+    assert (c.sensor1_v, c.sensor2_v) != (a.sensor1_v, a.sensor2_v)
+
+
 def test_same_seed_same_trace_bit_for_bit():
     assert _trace(4) == _trace(4)
     assert _trace(4) != _trace(5)
@@ -29,7 +38,11 @@ def test_registry_knows_the_simulator():
 
 def test_quantisation_step_is_range_over_4096():
     sim = SimulatedThrottle(seed=1)
-    values = np.array([sim.read().sensor1_v for _ in range(2000)])
+    values = []
+    for _ in range(2000):
+        values.append(sim.read().sensor1_v)
+        sim.step()
+    values = np.array(values)
     lsb = 20.0 / 4096
     steps = np.diff(np.unique(values))
     assert np.min(steps) == pytest.approx(lsb, rel=1e-9)
@@ -42,7 +55,11 @@ def test_noise_amplitude_is_about_005_deg():
     for _ in range(300):
         sim.read()
         sim.step()
-    theta = np.array([sim.read().sensor1_deg for _ in range(5000)])
+    readings = []
+    for _ in range(5000):
+        readings.append(sim.read().sensor1_deg)
+        sim.step()
+    theta = np.array(readings)
     dev = theta - np.median(theta)
     amplitude = np.percentile(np.abs(dev), 99.7)
     assert 0.035 <= amplitude <= 0.08
