@@ -195,9 +195,11 @@ class UnitRuntime:
             info = self._ready.result(timeout_s)
         except RuntimeStartError:
             # a refused worker must not linger: give it 5 s to exit by itself, then kill it
+            # and wait for it (a loaded machine can take seconds to tear a process down)
             proc.join(5)
             if proc.is_alive():
-                self._kill()
+                proc.kill()
+                proc.join(30)
             raise
         except TimeoutError:
             self._kill()
