@@ -394,6 +394,14 @@ class UnitLoop:
         lo, hi = self.config.reference_min_deg, self.config.reference_max_deg
         if not math.isfinite(r) or not lo <= r <= hi:
             raise RuntimeCommandError(f"reference_deg={value!r} is outside [{lo}, {hi}] deg")
+        # the law's own limits (travel, the guard band around the dead-zone in "refuse"
+        # mode) refuse the command here, so a refused reference never reaches the tick
+        check = getattr(self.law, "check_reference", None)
+        if check is not None:
+            try:
+                check(r)
+            except ValueError as exc:
+                raise RuntimeCommandError(str(exc)) from None
         return r
 
     def handle(self, rid: int, name: str, args: dict[str, Any]) -> Any:

@@ -16,8 +16,11 @@ def unit_law(
     b_l_v: float | None = None,
     dzpos_deg: float | None = None,
     temperature_c: float | None = None,
+    guard_mode: str | None = None,
 ) -> Any:
-    """The named controller (``thesis`` or ``tuned``) for the simulated unit ``address``."""
+    """The named controller (``thesis`` or ``tuned``) for the simulated unit ``address``;
+    ``guard_mode`` (``refuse`` or ``two-stage``) overrides how references in the guard
+    band around the dead-zone are treated."""
     from core.control.factory import make_law
     from core.control.law import DeadZone
     from core.plant import resolve_unit
@@ -29,6 +32,14 @@ def unit_law(
         dzpos_deg=unit.limp_home_deg if dzpos_deg is None else float(dzpos_deg),
     )
     law = make_law(controller, unit, dead_zone, temperature_c=temperature_c)
+    if guard_mode is not None:
+        from dataclasses import replace
+
+        from core.control.law import ControlLaw
+
+        law = ControlLaw(
+            law.above, law.below, dead_zone, replace(law.config, guard_mode=guard_mode)
+        )
     # Warm up (JIT-compile) the tick here, at start-up, not in the loop's first tick.
     law.reset(unit.limp_home_deg)
     law.update(unit.limp_home_deg, unit.limp_home_deg + 5.0)
