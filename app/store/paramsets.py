@@ -398,6 +398,13 @@ def reject(
     """proposed → rejected (engineer or admin, not the proposer), with a reason."""
     text = _comment(comment, required=True)
     ps = _reviewable(session, actor, set_id, expected_etag)
+    return _mark_rejected(session, actor, ps, text, "parameter_set.reject")
+
+
+def _mark_rejected(
+    session: Session, actor: Actor, ps: ParameterSet, text: str, action: str
+) -> ParameterSet:
+    """Set ``ps`` rejected by ``actor`` with the reason ``text``, and audit ``action``."""
     ps.status = "rejected"
     ps.rejected_by_id = actor.user_id
     ps.rejected_at = utc_now()
@@ -406,7 +413,7 @@ def reject(
     audit.record(
         session,
         actor,
-        "parameter_set.reject",
+        action,
         unit_id=ps.unit_id,
         parameter_set_id=ps.id,
         version=ps.version,
@@ -485,19 +492,4 @@ def discard_draft(
     _check_etag(ps, expected_etag)
     if ps.status != "draft":
         raise InvalidTransition(f"parameter set {ps.id} is {ps.status}; only drafts are discarded")
-    ps.status = "rejected"
-    ps.rejected_by_id = actor.user_id
-    ps.rejected_at = utc_now()
-    ps.review_comment = text
-    _flush(session, ps)
-    audit.record(
-        session,
-        actor,
-        "parameter_set.discard",
-        unit_id=ps.unit_id,
-        parameter_set_id=ps.id,
-        version=ps.version,
-        new_content_hash=ps.content_hash,
-        reason=text,
-    )
-    return ps
+    return _mark_rejected(session, actor, ps, text, "parameter_set.discard")
