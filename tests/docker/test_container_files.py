@@ -8,15 +8,11 @@ from __future__ import annotations
 
 import json
 import os
-import queue
 import re
-import signal
 import subprocess
 import sys
-import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import httpx
@@ -27,7 +23,6 @@ from sqlalchemy.engine import make_url
 from app.cli import build_parser
 from app.commands import serve as serve_command
 from app.config import Settings
-from tests.app.api.test_serve import _free_port, _reader
 from tests.docker.container import (
     COMPOSE,
     ROOT,
@@ -40,6 +35,7 @@ from tests.docker.container import (
     load_compose,
     parse_dockerfile,
 )
+from tests.serving import free_port, serving
 
 DOCKERFILE = parse_dockerfile()
 COMPOSE_FILE = load_compose()
@@ -259,45 +255,10 @@ def _host_env(tmp_path: Path) -> dict[str, str]:
     return env
 
 
-@contextmanager
-def _server(tmp_path: Path) -> Iterator[tuple[str, list[str]]]:
-    port = _free_port()
-    server = subprocess.Popen(
-        _host_command(port),
-        cwd=tmp_path,  # the image's WORKDIR is the data directory, not the sources
-        env=_host_env(tmp_path),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    lines: queue.Queue[str] = queue.Queue()
-    threading.Thread(target=_reader, args=(server.stdout, lines), daemon=True).start()
-    output: list[str] = []
-    base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 90
-        healthy = False
-        while time.monotonic() < deadline and not healthy:
-            assert server.poll() is None, "server exited:\n" + "".join(output)
-            try:
-                while True:
-                    output.append(lines.get_nowait())
-            except queue.Empty:
-                pass
-            try:
-                healthy = httpx.get(f"{base}/healthz", timeout=1).status_code == 200
-            except httpx.TransportError:
-                time.sleep(0.2)
-        assert healthy, "no /healthz within 90 s:\n" + "".join(output)
-        yield base, output
-    finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
-    assert server.returncode == 0, "".join(output)
+def _server(tmp_path: Path) -> AbstractContextManager[tuple[str, list[str]]]:
+    port = free_port()
+    # the image's WORKDIR is the data directory, not the sources
+    return serving(_host_command(port), port=port, cwd=tmp_path, env=_host_env(tmp_path), wait_s=90)
 
 
 def _healthcheck(port: int) -> int:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import os
 import random
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -26,6 +25,7 @@ import httpx
 
 from app.store import SYSTEM, check_integrity, content_hash, open_store, paramsets, units, users
 from tests.app.store.sample import sample_content
+from tests.serving import free_port
 
 ROOT = Path(__file__).resolve().parents[2]
 PASSWORD = "correct-horse-battery"
@@ -138,13 +138,6 @@ def kill_store_worker(url: str, tmp: Path, n_kills: int, seed: int = 1) -> Durab
     return tally
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        port: int = sock.getsockname()[1]
-        return port
-
-
 def _wait_healthy(base: str, proc: subprocess.Popen[bytes], timeout_s: float = 60.0) -> None:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -210,7 +203,7 @@ def kill_serve(
     env = _child_env()
     env["THROTTLELAB_JWT_SECRET"] = "crash-test-secret-" + "y" * 40
     for _ in range(n_kills):
-        port = _free_port()
+        port = free_port()
         base = f"http://127.0.0.1:{port}"
         cmd = [
             sys.executable, "-m", "app.cli", "serve", "--host", "127.0.0.1", "--port",

@@ -34,10 +34,10 @@ import httpx
 from tests.reliability.durability import (
     PASSWORD,
     _child_env,
-    _free_port,
     _wait_healthy,
     prepare_store,
 )
+from tests.serving import free_port
 
 N_WS_CLIENTS = 20
 
@@ -145,7 +145,7 @@ def run_load(
     data = data_dir or Path(scratch.name)
     data.mkdir(parents=True, exist_ok=True)
     _, _, unit_id = prepare_store(sqlite_url(data))
-    port = _free_port()
+    port = free_port()
     base = f"http://127.0.0.1:{port}"
     env = _child_env()
     env["THROTTLELAB_JWT_SECRET"] = "load-test-secret-" + "z" * 40

@@ -3,38 +3,21 @@
 from __future__ import annotations
 
 import os
-import queue
 import re
-import signal
-import socket
-import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import httpx
 import pytest
 
 from app.cli import main
+from tests.serving import free_port, serving
 
 ROOT = Path(__file__).resolve().parents[3]
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        port: int = sock.getsockname()[1]
-        return port
-
-
-def _reader(stream: object, lines: queue.Queue[str]) -> None:
-    for line in iter(stream.readline, ""):  # type: ignore[attr-defined]
-        lines.put(line)
-
-
 def test_serve_demo_with_a_simulated_unit(tmp_path: Path) -> None:
-    port = _free_port()
+    port = free_port()
     env = {k: v for k, v in os.environ.items() if not k.startswith("THROTTLELAB_")}
     env["PYTHONPATH"] = str(ROOT)
     command = [
@@ -42,33 +25,7 @@ def test_serve_demo_with_a_simulated_unit(tmp_path: Path) -> None:
         "--data-dir", str(tmp_path / "data"), "--demo", "--sim-units", "1",
         "--log-level", "warning",
     ]  # fmt: skip
-    server = subprocess.Popen(
-        command,
-        cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    lines: queue.Queue[str] = queue.Queue()
-    threading.Thread(target=_reader, args=(server.stdout, lines), daemon=True).start()
-    output: list[str] = []
-    try:
-        base = f"http://127.0.0.1:{port}"
-        deadline = time.monotonic() + 60
-        healthy = False
-        while time.monotonic() < deadline and not healthy:
-            assert server.poll() is None, "server exited:\n" + "".join(output)
-            try:
-                while True:
-                    output.append(lines.get_nowait())
-            except queue.Empty:
-                pass
-            try:
-                healthy = httpx.get(f"{base}/healthz", timeout=1).status_code == 200
-            except httpx.TransportError:
-                time.sleep(0.2)
-        assert healthy, "no /healthz within 60 s:\n" + "".join(output)
+    with serving(command, port=port, cwd=tmp_path, env=env) as (base, output):
         text = "".join(output)
         assert f"http://127.0.0.1:{port}" in text
         found = dict(re.findall(r"^\s+\w+\s+(demo-\w+)\s+(\S+)$", text, re.MULTILINE))
@@ -97,14 +54,6 @@ def test_serve_demo_with_a_simulated_unit(tmp_path: Path) -> None:
             # the dashboard when it has been built, else the index page linking /docs
             built = (Path(__file__).resolve().parents[3] / "frontend/dist/index.html").is_file()
             assert ('<div id="root">' in root) if built else ("docs" in root)
-    finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            server.kill()
-            server.wait()
-    assert server.returncode == 0
     assert (tmp_path / "data" / "throttlelab.db").exists()
 
 
