@@ -34,7 +34,12 @@ def cmd_battery(args: argparse.Namespace) -> int:
         from hardware.simulated import SimulatedThrottle
 
         driver = SimulatedThrottle(unit, seed=args.seed, temperature_c=args.temperature_c)
-    result = run_battery(driver, law, steps=steps)
+    try:
+        result = run_battery(driver, law, steps=steps)
+    finally:
+        close = getattr(driver, "close", None)
+        if close is not None:
+            close()
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0
