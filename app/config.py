@@ -2,8 +2,9 @@
 
 ``THROTTLELAB_DATA_DIR`` (default ``./data``) holds the SQLite file, the JWT secret and
 traces; ``THROTTLELAB_DATABASE_URL`` selects another database (PostgreSQL);
-``THROTTLELAB_JWT_SECRET`` overrides the secret file. ``throttlelab serve`` options override
-the environment.
+``THROTTLELAB_JWT_SECRET`` overrides the secret file; ``THROTTLELAB_VISER_PORT`` (default
+8080, on the same host) is the 3D view's port and ``THROTTLELAB_VISER_ENABLED=false`` turns
+the view off. ``throttlelab serve`` options override the environment.
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ class Settings(BaseSettings):
     frontend_dir: Path = REPO_FRONTEND_DIST
     runtime_pacing: Literal["realtime", "lockstep"] = "realtime"
     connect_sim_units: bool = False  # start the workers of the --sim-units at start-up
+    viser_enabled: bool = True  # the viser 3D view of the throttle body (app.viz)
+    viser_port: int = Field(default=8080, ge=0, le=65535)  # 0: any free port
 
     def resolved_database_url(self) -> str:
         """The database URL: ``database_url`` if set, else the SQLite file in ``data_dir``."""

@@ -22,7 +22,18 @@ from starlette.concurrency import run_in_threadpool
 from app import security
 from app.api import errors
 from app.api.middleware import RequestMetrics
-from app.api.routes import auth, jobs, live, parameter_sets, runs, service, traces, units, users
+from app.api.routes import (
+    auth,
+    jobs,
+    live,
+    parameter_sets,
+    runs,
+    service,
+    traces,
+    units,
+    users,
+    viz,
+)
 from app.config import Settings
 from app.services import bootstrap
 from app.services import units as unit_services
@@ -66,6 +77,23 @@ def _connect_sim_units(ctx: AppContext) -> None:
             log.info("unit %s connected (%s pacing)", unit_id, ctx.settings.runtime_pacing)
         except StoreError as exc:
             log.error("unit %s: not connected at start-up: %s", unit_id, exc)
+
+
+def _start_view(ctx: AppContext) -> Any:
+    """The viser 3D view on its own port, fed from the units' telemetry (app.viz)."""
+    from app.viz import start_view
+
+    def describe(unit_id: int) -> tuple[str, float | None]:
+        unit = unit_services.get(ctx, unit_id)
+        address = unit.connection_settings.get("address")
+        if unit.connection_kind.startswith("simulated") and isinstance(address, str):
+            from core.plant import resolve_unit
+
+            return unit.serial, resolve_unit(address).limp_home_deg
+        return unit.serial, None
+
+    s = ctx.settings
+    return start_view(s.host, s.viser_port, ctx.live, describe, enabled=s.viser_enabled)
 
 
 def _docstrings_as_summaries(router: APIRouter) -> None:
@@ -128,9 +156,11 @@ def create_app(settings: Settings | None = None, *, store: Store | None = None) 
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
         if settings.connect_sim_units and settings.sim_units:
             await run_in_threadpool(_connect_sim_units, ctx)
+        app.state.viz = await run_in_threadpool(_start_view, ctx)
         try:
             yield
         finally:
+            app.state.viz.stop()
             ctx.live.close_all()
             ctx.store.dispose()
 
@@ -142,7 +172,7 @@ def create_app(settings: Settings | None = None, *, store: Store | None = None) 
     )
     app.state.ctx = ctx
     errors.install(app)
-    for module in (auth, users, units, live, parameter_sets, runs, service, jobs, traces):
+    for module in (auth, users, units, live, parameter_sets, runs, service, jobs, traces, viz):
         _docstrings_as_summaries(module.router)
         app.include_router(module.router)
     app.add_middleware(RequestMetrics, metrics=ctx.metrics)
