@@ -13,8 +13,8 @@ import pytest
 
 pytest.importorskip("viser")
 
-from app.viz import geometry as g  # noqa: E402
-from app.viz import start_view  # noqa: E402
+from app.viz import geometry as g
+from app.viz import start_view
 
 FIELDS = ["seq", "t_s", "reference_deg", "sensor1_deg", "sensor2_deg", "dzpos_deg"]
 
