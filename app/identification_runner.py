@@ -70,6 +70,7 @@ from core.identification import (
     up_down_sweep,
 )
 from core.identification.signals import Prbs
+from core.identification.validation import simulate_model
 from core.plant import UnitParams
 from core.plant.linearize import linearize_discrete
 from hardware.base import ThrottleDriver
@@ -139,6 +140,9 @@ class SideModel:
     fra: FrequencyResponse
     fra_max_db: float
     fra_max_deg: float
+    validation_measured_deg: np.ndarray | None = None  # detrended, the validation half
+    validation_simulated_deg: np.ndarray | None = None  # the reduced model's simulation
+    validation_input_v: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -151,6 +155,7 @@ class IdentificationResult:
     transients: tuple[StepResponse, ...]
     models: dict[str, SideModel]
     experiment_time_s: float
+    sweep: Record | None = None  # the dead-zone sweep as played
 
 
 class ExperimentSession:
@@ -222,6 +227,7 @@ def _identify_side(
     )
     reduction = balanced_truncation(base, plan.reduced_order)
     fit = simulation_fit(reduction.model, parts.y_val - y0, parts.u_val - u0)
+    simulated = simulate_model(reduction.model, parts.u_val - u0, parts.y_val - y0)
     res = residual_tests(full.residuals(parts.y_val - y0, parts.u_val - u0), parts.u_val - u0)
     sines = SineSet(plan.fra_omegas_rad_s, amp, bias, settle_s=0.3, min_measure_s=0.6, h_s=H_S)
     fra_rec = session.play(sines)
@@ -241,6 +247,9 @@ def _identify_side(
         fra=fra,
         fra_max_db=dev.max_db,
         fra_max_deg=dev.max_deg,
+        validation_measured_deg=parts.y_val - y0,
+        validation_simulated_deg=simulated,
+        validation_input_v=parts.u_val - u0,
     )
 
 
@@ -335,6 +344,7 @@ def identify(
         transients=tuple(transients),
         models=models,
         experiment_time_s=session.time_s,
+        sweep=sweep,
     )
 
 

@@ -90,6 +90,7 @@ def _nominal_sensors(address: str) -> dict[str, Any]:
 
 def run_design(job: JobContext, inputs: DesignInputs) -> JobOutcome:
     from app.services.activation import law_from_content
+    from app.viz.plots import loop_plots
     from core.design import DesignError, design_lqg
     from core.design.serialize import design_summary, model_from_dict, weights_to_dict
     from core.plant import resolve_unit
@@ -120,6 +121,7 @@ def run_design(job: JobContext, inputs: DesignInputs) -> JobOutcome:
             "observer_poles": summary["observer_poles"],
         }
         metrics[region] = summary
+        metrics[region]["loop"] = loop_plots(design.response)  # dashboard Bode / Nyquist
         job.check()
     controller["compensation"] = {
         "mode": inputs.compensation,

@@ -5,7 +5,8 @@ reason as the battery: a long batch experiment that must neither wait on the wal
 nor fight the live loop). Progress follows the runner's stages; a cancel stops it
 within a few samples. The result is a partial parameter set: the dead-zone found
 (edges and limp-home) and the reduced third-order plant models above and below, with
-their fit and validation; the full report is the run's metrics.
+their fit and validation; the full report is the run's metrics, with the dashboard's
+curves under ``plots`` (:func:`app.viz.plots.identification_plots`).
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ def _state_space(model: dict[str, Any], fit_pct: float, extra: dict[str, Any]) -
 
 def run_identification(job: JobContext, inputs: IdentificationInputs) -> JobOutcome:
     from app.identification_runner import IdentificationPlan, identify, result_to_dict
+    from app.viz.plots import identification_plots
     from hardware.simulated import SimulatedThrottle
 
     unit = job.unit
@@ -75,6 +77,7 @@ def run_identification(job: JobContext, inputs: IdentificationInputs) -> JobOutc
         progress=on_stage,
     )
     report = clean(result_to_dict(result, sim.unit, unit.temperature_c, plan))
+    report["plots"] = identification_plots(result, H_S)  # the dashboard's curves (decimated)
     dz = report["dead_zone"]
     fragment: dict[str, Any] = {
         "dead_zone": {

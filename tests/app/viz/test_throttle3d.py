@@ -52,6 +52,7 @@ def view():
     live = FakeLive()
     v = start_view("127.0.0.1", 0, live, lambda i: (f"SN-{i}", 7.0))
     assert v.enabled, v.reason
+    assert v.feed is not None
     v.feed.stop()  # the test polls by hand, deterministically
     yield v, live
     v.stop()
