@@ -17,11 +17,13 @@ export async function freePort() {
   });
 }
 
-export async function startBackend({ bin, port, dataDir, extraArgs = [] }) {
+export async function startBackend({ bin, port, dataDir, viserPort, extraArgs = [] }) {
   dataDir ??= mkdtempSync(join(tmpdir(), "throttlelab-e2e-"));
   port ??= await freePort();
+  viserPort ??= await freePort(); // the 3D view's own port (not the default 8080 others may hold)
   const args = ["serve", "--demo", "--data-dir", dataDir, "--port", String(port), "--log-level", "warning", ...extraArgs];
-  const proc = spawn(bin, args, { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, PYTHONUNBUFFERED: "1" } });
+  const env = { ...process.env, PYTHONUNBUFFERED: "1", THROTTLELAB_VISER_PORT: String(viserPort) };
+  const proc = spawn(bin, args, { stdio: ["ignore", "pipe", "pipe"], env });
   let out = "";
   proc.stdout.on("data", (d) => (out += d));
   proc.stderr.on("data", (d) => (out += d));
@@ -46,6 +48,7 @@ export async function startBackend({ bin, port, dataDir, extraArgs = [] }) {
   return {
     url,
     port,
+    viserPort,
     dataDir,
     users,
     log: () => out,

@@ -159,6 +159,13 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
       await page.getByTestId("step-large").click(); // 30 → 60
     });
     await page.waitForTimeout(1200);
+    // the viser 3D view, embedded from its own port on the same host
+    const frame = page.getByTestId("view3d");
+    await frame.waitFor({ timeout: 15000 });
+    const src = await frame.getAttribute("src");
+    assert.equal(src, `http://127.0.0.1:${backend.viserPort}/`);
+    assert.equal((await fetch(src)).status, 200);
+    await page.waitForTimeout(2500); // the viewer loads its scene over its websocket
     const p99 = await page.getByTestId("lateness-p99").textContent();
     assert.match(p99, /ms/);
     await screenshot("live-step-60deg");
@@ -200,12 +207,42 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     console.log(`progress values seen: ${[...seen].join(", ")}`);
   });
 
-  await go("identify");
-  await page.waitForTimeout(400);
-  await screenshot("identify");
-  await go("analysis");
-  await page.waitForTimeout(400);
-  await screenshot("analysis");
+  await t.test("identification, design and limit-cycle results are drawn", async () => {
+    // seeded through the API (the operator's page shows the unit's latest run of each kind)
+    const job = async (kind, inputs) => {
+      const r = await admin("POST", `/api/units/${unitId}/jobs`, { kind, inputs });
+      assert.equal(r.status, 202, JSON.stringify(r.data));
+      for (const end = Date.now() + 180000; Date.now() < end; ) {
+        const j = (await admin("GET", `/api/jobs/${r.data.id}`)).data;
+        if (!["queued", "running"].includes(j.status)) {
+          assert.equal(j.status, "done", JSON.stringify(j.error));
+          return j;
+        }
+        await new Promise((res) => setTimeout(res, 300));
+      }
+      throw new Error(`${kind} job did not finish`);
+    };
+    const ident = await job("identification", { prbs_samples: 6000 });
+    await job("design", { identification_run_id: ident.id });
+    await job("limit_cycle", {});
+    await go("identify");
+    await page.getByTestId("sweep-plot").waitFor();
+    await page.getByTestId("bode-above").waitFor();
+    await page.getByTestId("residuals-below").waitFor();
+    await page.getByTestId("validation-above").waitFor();
+    await page.waitForTimeout(400);
+    await screenshot("identify");
+    await go("design");
+    await page.getByTestId("nyquist-above").waitFor();
+    await page.getByTestId("loop-below").waitFor();
+    await page.waitForTimeout(400);
+    await screenshot("design");
+    await go("analysis");
+    await page.getByTestId("nyquist-limit-cycle").waitFor();
+    assert.ok((await page.getByTestId("predicted-cycles").locator("tbody tr").count()) >= 1);
+    await page.waitForTimeout(400);
+    await screenshot("analysis");
+  });
 
   await t.test("admin proposes an edited set", async () => {
     await login("admin");
@@ -269,7 +306,7 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     await backend.stop({ keepData: true });
     await until("reconnecting", async () => /reconnecting/.test(await page.getByTestId("ws-state").textContent()));
     await page.waitForTimeout(1500);
-    backend = await startBackend({ bin: BIN, port, dataDir });
+    backend = await startBackend({ bin: BIN, port, dataDir, viserPort: backend.viserPort });
     const admin2 = await apiAs(backend.url, backend.users.admin);
     assert.equal((await admin2("POST", `/api/units/${unitId}/connect`)).status, 200);
     await until("live again", async () => (await page.getByTestId("ws-state").textContent()) === "live", 30000);
@@ -277,4 +314,37 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     assert.match(await page.getByTestId("readouts").textContent(), /[1-9]\d* gaps? shown/);
     await screenshot("live-after-restart");
   });
+});
+
+test("tablet: every page is usable at 1024×768 and 768×1024 with touch", async () => {
+  const pages = ["units", "live", "calibrate", "identify", "design", "analysis", "sets"];
+  for (const [w, h] of [[1024, 768], [768, 1024]]) {
+    const ctx = await browser.newContext({ viewport: { width: w, height: h }, hasTouch: true, isMobile: true, deviceScaleFactor: 1 });
+    const tab = await ctx.newPage();
+    tab.on("pageerror", (e) => console.error("page error (tablet):", e.message));
+    await tab.goto(backend.url);
+    const u = backend.users.engineer;
+    await tab.locator("input[name=user]").fill(u.name);
+    await tab.locator("input[name=password]").fill(u.password);
+    await tab.getByTestId("login-submit").tap();
+    await tab.getByTestId("whoami").filter({ hasText: "engineer" }).waitFor();
+    await tab.getByTestId("unit-select").selectOption({ label: SERIAL });
+    for (const name of pages) {
+      await tab.getByTestId(`nav-${name}`).tap();
+      await tab.waitForTimeout(name === "live" ? 2500 : 900);
+      // nothing wider than the screen: no sideways scrolling of the whole page
+      const overflow = await tab.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+      assert.ok(overflow <= 1, `${name} at ${w}×${h} is ${overflow}px wider than the screen`);
+      // controls big enough to tap (at least 32 px tall)
+      const small = await tab.evaluate(() =>
+        [...document.querySelectorAll("main button, main select, main input:not([type=checkbox]):not([type=radio])")]
+          .filter((el) => el.offsetParent !== null && el.getBoundingClientRect().height < 31.5)
+          .map((el) => el.outerHTML.slice(0, 80)),
+      );
+      assert.deepEqual(small, [], `${name} at ${w}×${h}: controls under 32 px tall`);
+      shot += 1;
+      await tab.screenshot({ path: join(ARTIFACTS, `${String(shot).padStart(2, "0")}-tablet-${w}x${h}-${name}.png`), fullPage: true });
+    }
+    await ctx.close();
+  }
 });

@@ -764,6 +764,46 @@ export interface paths {
         patch: operations["update_user_api_users__user_id__patch"];
         trace?: never;
     };
+    "/api/viz/3d": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Where the viser 3D view of the throttle body runs (or why it does not)
+         * @description Where the viser 3D view of the throttle body runs (or why it does not).
+         */
+        get: operations["view_3d_api_viz_3d_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/viz/3d/unit": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        /**
+         * Show this unit in the 3D view (a view setting shared by its viewers)
+         * @description Show this unit in the 3D view (a view setting shared by its viewers).
+         */
+        put: operations["view_3d_unit_api_viz_3d_unit_put"];
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/healthz": {
         parameters: {
             query?: never;
@@ -1425,6 +1465,39 @@ export interface components {
             msg: string;
             /** Error Type */
             type: string;
+        };
+        /** View3DOut */
+        View3DOut: {
+            /** Enabled */
+            enabled: boolean;
+            /**
+             * Port
+             * @description the viser server's port (same host)
+             */
+            port?: number | null;
+            /**
+             * Reason
+             * @description why the view is off
+             */
+            reason?: string | null;
+            /**
+             * Unit Id
+             * @description the unit shown (None: first one)
+             */
+            unit_id?: number | null;
+            /**
+             * Url
+             * @description its address as the server binds it
+             */
+            url?: string | null;
+        };
+        /** View3DUnitIn */
+        View3DUnitIn: {
+            /**
+             * Unit Id
+             * @description None: the first connected
+             */
+            unit_id?: number | null;
         };
         /** VoltageIn */
         VoltageIn: {
@@ -2982,6 +3055,59 @@ export interface operations {
                 };
                 content: {
                     "application/json": components["schemas"]["UserOut"];
+                };
+            };
+            /** @description Validation Error */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["HTTPValidationError"] | components["schemas"]["ErrorOut"];
+                };
+            };
+        };
+    };
+    view_3d_api_viz_3d_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["View3DOut"];
+                };
+            };
+        };
+    };
+    view_3d_unit_api_viz_3d_unit_put: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["View3DUnitIn"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["View3DOut"];
                 };
             };
             /** @description Validation Error */

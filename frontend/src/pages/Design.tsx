@@ -2,7 +2,8 @@ import { useEffect, useState } from "react";
 import { getToken, type Run, type Unit } from "../api/client";
 import { EnvelopePlot } from "../components/Envelope";
 import { JobPanel, KeyValues } from "../components/Jobs";
-import { Card, ErrorNote } from "../components/ui";
+import { LoopCharts, type LoopResponse } from "../components/ResultPlots";
+import { ErrorNote } from "../components/ui";
 import { parseNumericCsv } from "../lib/csv";
 import { DEG_PER_PERCENT, settlingBandDeg, stepTimeLimitS } from "../lib/envelope";
 
@@ -132,17 +133,42 @@ function BatteryResult({ run }: { run: Run }) {
 
 function DesignResult({ run }: { run: Run }) {
   const m = (run.metrics ?? {}) as Record<string, any>;
+  const weights = ((run.result as any)?.controller ?? {}) as Record<string, any>;
   return (
     <div data-testid="design-result">
-      {["above", "below"].map((side) =>
-        m[side] ? (
+      {["above", "below"].map((side) => {
+        if (!m[side]) return null;
+        const { loop, L, K, closed_loop_poles, observer_poles, ...figures } = m[side] as Record<string, any>;
+        return (
           <div key={side}>
-            <h3>{side}</h3>
-            <KeyValues data={m[side]} />
+            <h3>{side} the dead-zone</h3>
+            <div className="grid2">
+              <div>
+                <KeyValues data={figures} />
+                <KeyValues data={weights[side]?.weights} />
+              </div>
+              <div>
+                <Poles title="closed-loop poles" poles={closed_loop_poles} />
+                <Poles title="observer poles" poles={observer_poles} />
+              </div>
+            </div>
+            {loop ? <LoopCharts loop={loop as LoopResponse} side={side} /> : <p className="muted small">This run has no loop response (it predates it).</p>}
           </div>
-        ) : null,
-      )}
+        );
+      })}
     </div>
+  );
+}
+
+function Poles({ title, poles }: { title: string; poles?: [number, number][] }) {
+  if (!poles?.length) return null;
+  return (
+    <table className="kv small">
+      <tbody>
+        <tr><th>{title}</th><td>{poles.map(([re, im]) => `${re.toFixed(4)}${im ? `${im < 0 ? "−" : "+"}${Math.abs(im).toFixed(4)}j` : ""}`).join(", ")}</td></tr>
+        <tr><th>|z| max</th><td>{Math.max(...poles.map(([re, im]) => Math.hypot(re, im))).toFixed(4)}</td></tr>
+      </tbody>
+    </table>
   );
 }
 
@@ -151,13 +177,6 @@ export function DesignPage({ unit }: { unit: Unit | null }) {
     <div className="page">
       <JobPanel unit={unit} title="Controller design (LQG above / below)" kindNames={["design"]} render={(run) => <DesignResult run={run} />} />
       <JobPanel unit={unit} title="Step battery (SPEC §3)" kindNames={["battery"]} render={(run) => <BatteryResult run={run} />} />
-      <Card title="Weights, loop Bode and Nyquist">
-        <p className="muted">
-          Weights are entered as the design job's <code>weights</code> input (JSON per region); the resulting poles are
-          listed with the design result. Loop Bode / Nyquist plots need the loop transfer function, which the design
-          job does not return yet.
-        </p>
-      </Card>
     </div>
   );
 }

@@ -3,6 +3,7 @@ import type { AlignedData, Options } from "uplot";
 import { api, getToken, must, type Unit, type UnitStatus } from "../api/client";
 import { Plot } from "../components/Plot";
 import { Card, ErrorNote, RoleButton } from "../components/ui";
+import { View3D } from "../components/View3D";
 import { minMaxDecimate } from "../lib/decimate";
 import { ColumnRing } from "../lib/ring";
 import { GapTracker, LIVE_SERIES, type TelemetryBatch } from "../lib/telemetry";
@@ -186,6 +187,7 @@ export function LivePage({ unit }: { unit: Unit | null }) {
         <Controls unitId={unit.id} status={status} onStatus={setStatus} />
         <Health status={status} error={statusError} />
       </div>
+      <View3D unitId={unit.id} />
     </div>
   );
 }
