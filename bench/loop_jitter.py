@@ -19,14 +19,19 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import sys
 import threading
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from app.runtime import DriverSpec, RuntimeConfig, UnitRuntime
+from app.runtime import DriverSpec, RuntimeConfig, RuntimeFault, UnitRuntime
+from app.runtime.stalls import StallRecord
+
+STALL_THRESHOLD_S = RuntimeConfig().stall_threshold_s
 
 #: a load generator: runs until the event is set (e.g. REST requests + 10 WS clients)
 Load = Callable[[UnitRuntime, threading.Event], None]
@@ -46,15 +51,50 @@ class JitterResult:
     records_read: int
     gaps: int
     granted: str
+    stalls: tuple[StallRecord, ...] = ()
+    n_stalls: int = 0
+    faults: str = ""
+    gc_runs: int = 0
+    steal_s: float = -1.0
+
+    def causes(self) -> str:
+        """Stalls by cause, e.g. ``preempted 3, blocked 1`` (``none`` without stalls)."""
+        counts = Counter(r.cause.name.lower() for r in self.stalls)
+        lost = self.n_stalls - len(self.stalls)  # older than the table holds
+        parts = [f"{name} {k}" for name, k in counts.most_common()]
+        if lost > 0:
+            parts.append(f"unrecorded {lost}")
+        return ", ".join(parts) or "none"
+
+    def stall_lines(self, limit: int = 12) -> list[str]:
+        over = [r for r in self.stalls if r.late_s * 1e3 > 4.0]
+        head = (
+            f"  {self.label} stalls > {STALL_THRESHOLD_S * 1e3:.0f} ms: {self.n_stalls} "
+            f"({self.causes()}); {len(over)} over 4 ms (more than 3 missed deadlines); "
+            f"latched faults: {self.faults or 'none'}; gc runs in the loop {self.gc_runs}; "
+            f"hypervisor steal on all CPUs {self.steal_s * 1e3:.0f} ms"
+        )
+        return [head] + [f"    {r.line()}" for r in self.stalls[-limit:]]
 
     def line(self) -> str:
         return (
             f"{self.label:>7}: {self.duration_s:.0f} s, {self.ticks} ticks, lateness "
             f"p50 {self.lateness_p50_s * 1e6:.0f} µs, p99 {self.lateness_p99_s * 1e6:.0f} µs, "
             f"max {self.lateness_max_s * 1e6:.0f} µs; overruns {self.overruns}, longest run "
-            f"{self.longest_overrun_run}; compute max {self.compute_max_s * 1e6:.0f} µs; "
+            f"{self.longest_overrun_run} (worker's lifetime); "
+            f"compute max {self.compute_max_s * 1e6:.0f} µs; "
             f"ring read {self.records_read} records, {self.gaps} gaps"
         )
+
+
+def _steal_s() -> float:
+    """Hypervisor steal time summed over all CPUs since boot (/proc/stat) [s]."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
 
 
 def measure(
@@ -87,6 +127,7 @@ def measure(
             loader.start()
         reader = rt.reader()
         before = rt.health()
+        steal0 = _steal_s()
         seq = reader.head
         n_read = n_gaps = 0
         t_end = time.monotonic() + duration_s
@@ -96,6 +137,9 @@ def measure(
             n_read += recs.size
             n_gaps += gaps
         after = rt.health()
+        _, records = reader.stalls()
+        new = after.stalls - before.stalls
+        stalls = tuple(records[len(records) - min(new, len(records)) :]) if new > 0 else ()
         p50, p99, n = after.since(before)
         return JitterResult(
             label=label,
@@ -110,6 +154,11 @@ def measure(
             records_read=n_read,
             gaps=n_gaps,
             granted=rt.ready_info.get("line", ""),
+            stalls=stalls,
+            n_stalls=new,
+            faults=", ".join(str(f.name) for f in RuntimeFault if f and after.faults & f),
+            gc_runs=after.gc_runs - before.gc_runs,
+            steal_s=_steal_s() - steal0,
         )
     finally:
         stop.set()
@@ -120,12 +169,19 @@ def measure(
                 rt.close()
 
 
+def report(*results: JitterResult) -> None:
+    """Print each result's line, then its stalls with their cause."""
+    for r in results:
+        print(r.line())
+    for r in results:
+        print("\n".join(r.stall_lines()))
+
+
 def compare(duration_s: float, load: Load) -> tuple[JitterResult, JitterResult]:
     """Idle, then loaded; prints both and the loaded/idle ratios."""
     idle = measure(duration_s, label="idle")
     loaded = measure(duration_s, label="loaded", load=load)
-    print(idle.line())
-    print(loaded.line())
+    report(idle, loaded)
 
     def ratio(a: float, b: float) -> str:
         return f"{a / b:.2f}" if b > 0 else "n/a"
@@ -244,9 +300,11 @@ def run_loaded(duration_s: float) -> tuple[JitterResult, JitterResult]:
 
         print(rt.ready_info.get("line", ""))
         idle = measure(duration_s, label="idle", runtime=rt)
+        if rt.health().faults:  # a stall latched OVERRUN: the loaded run starts driven too
+            rt.reset_fault()
+            rt.set_mode("voltage")
         loaded = measure(duration_s, label="loaded", load=load, runtime=rt)
-        print(idle.line())
-        print(loaded.line())
+        report(idle, loaded)
 
         def ratio(a: float, b: float) -> str:
             return f"{a / b:.2f}" if b > 0 else "n/a"
@@ -273,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     result = measure(args.duration_s)
     print(result.granted)
-    print(result.line())
+    report(result)
     return 0
 
 

@@ -3,7 +3,7 @@
 Layout (little-endian, 8-byte aligned)::
 
     [ header: HEADER_SLOTS x int64 ][ lateness histogram: HIST_BINS x int64 ]
-    [ ring: capacity x RECORD_DTYPE ]
+    [ stall table: STALL_SLOTS x STALL_WORDS x int64 ][ ring: capacity x RECORD_DTYPE ]
 
 The app process creates and owns the segment (it survives worker restarts); the worker
 attaches by name. The worker writes record ``seq`` into slot ``seq % capacity`` and then
@@ -85,21 +85,35 @@ H_SAFETY_ASSUMED = 25
 H_SAFETY_FIRST_TICK = 26
 H_SELF_TEST = 27
 H_SELF_TEST_US = 28
+# stalls (ticks woken more than the stall threshold late) recorded in the stall table
+# since the worker started, and garbage collections seen by the worker's gc callback
+H_STALLS = 29
+H_GC_RUNS = 30
+
+#: the stall table (see :mod:`app.runtime.stalls`): the last STALL_SLOTS stalls, stall
+#: number n in slot n % STALL_SLOTS, STALL_WORDS int64 words each
+STALL_SLOTS = 128
+STALL_WORDS = 16
 
 STATE_IDLE, STATE_RUNNING, STATE_STOPPED = 0, 1, 2
 
 
+_HIST_OFFSET = 8 * HEADER_SLOTS
+_STALL_OFFSET = _HIST_OFFSET + 8 * HIST_BINS
+_RING_OFFSET = _STALL_OFFSET + 8 * STALL_SLOTS * STALL_WORDS
+
+
 def segment_size(capacity: int) -> int:
     """Bytes needed for a segment holding ``capacity`` ring records."""
-    return 8 * HEADER_SLOTS + 8 * HIST_BINS + capacity * RECORD_DTYPE.itemsize
+    return _RING_OFFSET + capacity * RECORD_DTYPE.itemsize
 
 
 class TelemetrySegment:
     """Views on one unit's shared memory (both the app and the worker side).
 
-    ``header``, ``hist`` and ``ring`` are numpy views for readers; ``header_mv``,
-    ``hist_mv`` (int64 memoryviews) and ``ring_buf`` (bytes) are the cheap scalar
-    access the worker's hot path uses.
+    ``header``, ``hist``, ``stalls`` and ``ring`` are numpy views for readers;
+    ``header_mv``, ``hist_mv``, ``stalls_mv`` (int64 memoryviews) and ``ring_buf``
+    (bytes) are the cheap scalar access the worker's hot path uses.
     """
 
     def __init__(self, shm: shared_memory.SharedMemory, *, owner: bool) -> None:
@@ -108,21 +122,24 @@ class TelemetrySegment:
         buf = shm.buf
         if buf is None:
             raise ValueError(f"shared memory {shm.name!r} is closed")
-        h_end = 8 * HEADER_SLOTS
-        hist_end = h_end + 8 * HIST_BINS
+        h_end, hist_end, stall_end = _HIST_OFFSET, _STALL_OFFSET, _RING_OFFSET
         self.header = np.ndarray((HEADER_SLOTS,), dtype="<i8", buffer=buf, offset=0)
         if owner:
-            capacity = (shm.size - hist_end) // RECORD_DTYPE.itemsize
+            capacity = (shm.size - stall_end) // RECORD_DTYPE.itemsize
         else:
             if int(self.header[H_MAGIC]) != MAGIC:
                 raise ValueError(f"shared memory {shm.name!r} is not a telemetry segment")
             capacity = int(self.header[H_CAPACITY])
         self.capacity = int(capacity)
         self.hist = np.ndarray((HIST_BINS,), dtype="<i8", buffer=buf, offset=h_end)
-        self.ring = np.ndarray((self.capacity,), dtype=RECORD_DTYPE, buffer=buf, offset=hist_end)
+        self.stalls = np.ndarray(
+            (STALL_SLOTS, STALL_WORDS), dtype="<i8", buffer=buf, offset=hist_end
+        )
+        self.ring = np.ndarray((self.capacity,), dtype=RECORD_DTYPE, buffer=buf, offset=stall_end)
         self.header_mv = buf[:h_end].cast("q")
         self.hist_mv = buf[h_end:hist_end].cast("q")
-        self.ring_buf = buf[hist_end : hist_end + self.capacity * RECORD_DTYPE.itemsize]
+        self.stalls_mv = buf[hist_end:stall_end].cast("q")
+        self.ring_buf = buf[stall_end : stall_end + self.capacity * RECORD_DTYPE.itemsize]
         self.ring_q = self.ring_buf.cast("q")  # the ring as int64 words (seq stores)
 
     @classmethod
@@ -134,6 +151,7 @@ class TelemetrySegment:
         seg = cls(shm, owner=True)
         seg.header[:] = 0
         seg.hist[:] = 0
+        seg.stalls[:] = 0
         seg.header[H_CAPACITY] = seg.capacity
         seg.header[H_RECORD_SIZE] = RECORD_DTYPE.itemsize
         seg.header[H_MAGIC] = MAGIC
@@ -150,11 +168,11 @@ class TelemetrySegment:
 
     def close(self) -> None:
         """Drop the views and close the mapping; the owner also unlinks it."""
-        for attr in ("header_mv", "hist_mv", "ring_q", "ring_buf"):
+        for attr in ("header_mv", "hist_mv", "stalls_mv", "ring_q", "ring_buf"):
             mv = self.__dict__.pop(attr, None)
             if mv is not None:
                 mv.release()
-        for attr in ("header", "hist", "ring"):
+        for attr in ("header", "hist", "stalls", "ring"):
             self.__dict__.pop(attr, None)
         try:
             self.shm.close()

@@ -13,18 +13,27 @@ possible (polling commands between ticks) and then replies, so tests never sleep
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections.abc import Callable
-from multiprocessing.connection import Connection
 from typing import Any
 
 from app.runtime import layout as L
+from app.runtime.inbox import EMPTY, CommandInbox
 from app.runtime.loop import UnitLoop
 from app.runtime.protocol import Granted, RuntimeCommandError, RuntimeConfig, RuntimeFault
+from app.runtime.stalls import StallProbe
 
 Reply = Callable[[int, bool, Any], None]
 _perf_ns = time.perf_counter_ns
+
+
+def drop_realtime_privileges() -> None:
+    """Back to SCHED_OTHER (the worker's shutdown must not starve other realtime loops)."""
+    if hasattr(os, "sched_setscheduler"):
+        with contextlib.suppress(OSError):
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
 
 
 def apply_realtime_privileges(config: RuntimeConfig) -> tuple[Granted, str]:
@@ -62,14 +71,23 @@ def apply_realtime_privileges(config: RuntimeConfig) -> tuple[Granted, str]:
 
 
 class Runner:
-    """Runs a :class:`UnitLoop` with commands from ``conn`` and health in the header."""
+    """Runs a :class:`UnitLoop` with commands from ``inbox`` and health in the header."""
 
-    def __init__(self, loop: UnitLoop, conn: Connection, reply: Reply, hist_mv: memoryview) -> None:
+    def __init__(
+        self,
+        loop: UnitLoop,
+        inbox: CommandInbox,
+        reply: Reply,
+        hist_mv: memoryview,
+        stalls_mv: memoryview,
+    ) -> None:
         self.loop = loop
+        self._stalls_mv = stalls_mv
         for i in range(len(hist_mv)):  # health restarts with each worker
             hist_mv[i] = 0
         self._hist = hist_mv
-        self.conn = conn
+        self.inbox = inbox
+        self._probe: StallProbe | None = None
         self.reply = reply
         self.config = loop.config
         self.stopping = False
@@ -118,18 +136,25 @@ class Runner:
         except Exception as exc:
             self.reply(rid, False, f"{type(exc).__name__}: {exc}")
 
-    def poll_commands(self, timeout_s: float = 0.0, limit: int = 8) -> None:
-        """Handle up to ``limit`` pending commands (waits up to ``timeout_s`` for one)."""
-        conn = self.conn
+    def poll_commands(self, timeout_s: float = 0.0, limit: int = 8) -> int:
+        """Handle up to ``limit`` pending commands (waits up to ``timeout_s`` for one).
+
+        Returns how many were handled. Never blocks on the pipe itself (the inbox's
+        receiver thread does).
+        """
+        inbox = self.inbox
         n = 0
-        while n < limit and conn.poll(timeout_s if n == 0 else 0.0):
+        while n < limit:
             try:
-                msg = conn.recv()
-            except (EOFError, OSError):
+                msg = inbox.get(timeout_s if n == 0 else 0.0)
+            except EOFError:
                 self.stopping = True  # the app is gone: stop (the motor goes off)
-                return
+                return n
+            if msg is EMPTY:
+                return n
             self._dispatch(msg)
             n += 1
+        return n
 
     # --- pacings --------------------------------------------------------------------
     def _tick_accounting(self, t0: int) -> None:
@@ -158,6 +183,23 @@ class Runner:
                 rid, self._run_rid = self._run_rid, None
                 self.reply(rid, True, {"tick": loop.tick_index, "seq": loop.seq})
 
+    def prime(self) -> None:
+        """The realtime loop's start-up work, to run *before* taking SCHED_FIFO.
+
+        A priming tick outside the schedule (first calls load numba-compiled code and
+        fill caches: tens of milliseconds) and the stall probe's files. Done at
+        SCHED_FIFO, it starved every other realtime worker on the same CPU for as long
+        (a 52 ms stall of a running unit each time another unit started).
+        """
+        self._probe = StallProbe(
+            self._hdr, self._stalls_mv, round(self.config.stall_threshold_s * 1e9), None
+        )
+        t0 = _perf_ns()
+        self.poll_commands()
+        self.loop.tick()
+        self._tick_accounting(t0)
+        self._hdr[L.H_COMPUTE_MAX_NS] = 0  # the priming tick's compile time is not a tick cost
+
     def run_realtime(self) -> None:
         """Absolute-deadline pacing until ``stop``."""
         loop = self.loop
@@ -169,39 +211,68 @@ class Runner:
         max_run = self.config.max_consecutive_overruns
         sleep = time.sleep
         perf = _perf_ns
-        # a priming tick outside the schedule: first calls load compiled code (numba)
-        t0 = perf()
-        self.poll_commands()
-        loop.tick()
-        self._tick_accounting(t0)
-        hdr[L.H_COMPUTE_MAX_NS] = 0  # the priming tick's compile time is not a tick cost
+        if self._probe is None:
+            self.prime()
+        probe = self._probe
+        assert probe is not None
+        affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set()
+        probe.cpu = next(iter(affinity)) if len(affinity) == 1 else None
+        stall_ns = probe.threshold_ns
         deadline = perf() + period
-        while not self.stopping:
-            now = perf()
-            remaining = deadline - now
-            if remaining > spin:
-                sleep((remaining - spin) * 1e-9)
-            now = perf()
-            while now < deadline:
-                now = perf()
-            late = now - deadline
-            hist[min(late // L.HIST_BIN_NS, nbins_last)] += 1
-            hdr[L.H_LATE_LAST_NS] = late
-            if late > hdr[L.H_LATE_MAX_NS]:
-                hdr[L.H_LATE_MAX_NS] = late
-            if late > period:
-                missed = late // period
-                deadline += missed * period
-                hdr[L.H_OVERRUNS] += missed
-                run = hdr[L.H_OVERRUN_RUN] + missed
-                hdr[L.H_OVERRUN_RUN] = run
-                if run > hdr[L.H_LONGEST_RUN]:
-                    hdr[L.H_LONGEST_RUN] = run
-                if run > max_run and not loop.faults & RuntimeFault.OVERRUN:
-                    loop.report_overruns(run)  # the supervisor confirms and latches
-            elif hdr[L.H_OVERRUN_RUN]:
-                hdr[L.H_OVERRUN_RUN] = 0
-            self.poll_commands()
-            loop.tick()
-            self._tick_accounting(now)
-            deadline += period
+        # the previous iteration's phases, for the stall table
+        woke = polled = ticked = deadline - period
+        commands = 0
+        try:
+            while not self.stopping:
+                done = perf()
+                remaining = deadline - done
+                slept = done
+                target = deadline - spin
+                if remaining > spin:
+                    sleep((remaining - spin) * 1e-9)
+                    slept = perf()
+                now = slept
+                while now < deadline:
+                    now = perf()
+                late = now - deadline
+                hist[min(late // L.HIST_BIN_NS, nbins_last)] += 1
+                hdr[L.H_LATE_LAST_NS] = late
+                if late > hdr[L.H_LATE_MAX_NS]:
+                    hdr[L.H_LATE_MAX_NS] = late
+                if late > stall_ns:
+                    probe.stall(
+                        loop.tick_index,
+                        late,
+                        now - woke,
+                        (
+                            slept - target if slept != done else 0,
+                            now - max(slept, deadline) if late else 0,
+                            polled - woke,
+                            ticked - polled,
+                            done - ticked,
+                        ),
+                        commands,
+                    )
+                else:
+                    probe.sample()
+                if late > period:
+                    missed = late // period
+                    deadline += missed * period
+                    hdr[L.H_OVERRUNS] += missed
+                    run = hdr[L.H_OVERRUN_RUN] + missed
+                    hdr[L.H_OVERRUN_RUN] = run
+                    if run > hdr[L.H_LONGEST_RUN]:
+                        hdr[L.H_LONGEST_RUN] = run
+                    if run > max_run and not loop.faults & RuntimeFault.OVERRUN:
+                        loop.report_overruns(run)  # the supervisor confirms and latches
+                elif hdr[L.H_OVERRUN_RUN]:
+                    hdr[L.H_OVERRUN_RUN] = 0
+                woke = now
+                commands = self.poll_commands()
+                polled = perf()
+                loop.tick()
+                ticked = perf()
+                self._tick_accounting(now)
+                deadline += period
+        finally:
+            probe.close()

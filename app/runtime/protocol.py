@@ -35,6 +35,10 @@ COMMANDS = (
     "stop",  # {}
 )
 
+#: the largest pickled command the app sends (unpickling it on the control thread stays
+#: well inside a 1 ms period: about 0.5 ms for a 4 MiB signal on these machines)
+MAX_COMMAND_BYTES = 4 << 20
+
 #: simulator methods the ``inject`` command may call (on the driver or its ``sim``)
 INJECTABLE = (
     "inject_sensor_fault",
@@ -162,6 +166,8 @@ class RuntimeConfig:
     voltage_limit_v : commanded voltages beyond ±this are refused [V]
     reference_min_deg, reference_max_deg : allowed reference range [deg]
     watchdog_limit_s : heartbeat stall that trips the app's watchdog [s]
+    stall_threshold_s : realtime wake-ups later than this are recorded with their cause
+        in the stall table (:mod:`app.runtime.stalls`) [s]
     decimation : publish every N-th tick to the ring
     supervisor : the level-2 supervisor's limits (None: the defaults of
         :class:`core.safety.SupervisorConfig` with this config's period, overrun,
@@ -187,6 +193,7 @@ class RuntimeConfig:
     reference_min_deg: float = -0.5
     reference_max_deg: float = 90.0
     watchdog_limit_s: float = 5e-3
+    stall_threshold_s: float = 2e-3
     decimation: int = 1
     supervisor: SupervisorConfig | None = None
     limp_home_self_test: bool | None = None
@@ -230,6 +237,8 @@ class RuntimeConfig:
             raise ValueError(f"fault_debounce_ticks must be >= 1, got {self.fault_debounce_ticks}")
         if not self.watchdog_limit_s > 0:
             raise ValueError(f"watchdog_limit_s must be > 0, got {self.watchdog_limit_s}")
+        if not self.stall_threshold_s > 0:
+            raise ValueError(f"stall_threshold_s must be > 0, got {self.stall_threshold_s}")
         if self.decimation < 1:
             raise ValueError(f"decimation must be >= 1, got {self.decimation}")
         if not self.limp_home_band_deg > 0:

@@ -8,6 +8,7 @@ import numpy as np
 
 from app.runtime import layout as L
 from app.runtime.protocol import Granted, Mode, RuntimeFault
+from app.runtime.stalls import StallRecord, read_stalls
 
 
 def lateness_percentiles_s(hist: np.ndarray, quantiles: tuple[float, ...]) -> tuple[float, ...]:
@@ -61,6 +62,10 @@ class HealthSnapshot:
     running: bool
     watchdog_trips: int
     lateness_hist: np.ndarray
+    #: realtime wake-ups later than the stall threshold (see :mod:`app.runtime.stalls`)
+    stalls: int = 0
+    #: garbage collections in the worker's loop (gc is disabled there: 0 expected)
+    gc_runs: int = 0
 
     @property
     def lateness_samples(self) -> int:
@@ -137,6 +142,10 @@ class TelemetryReader:
         recs, nxt, _ = self.read_since(max(0, head - n))
         return recs, nxt
 
+    def stalls(self) -> tuple[int, list[StallRecord]]:
+        """(stalls since the worker started, the last recorded ones, oldest first)."""
+        return read_stalls(self._seg)
+
     def health(self) -> HealthSnapshot:
         """A snapshot of the loop's health block."""
         seg = self._seg
@@ -168,4 +177,6 @@ class TelemetryReader:
             running=int(h[L.H_STATE]) == L.STATE_RUNNING,
             watchdog_trips=int(h[L.H_WATCHDOG_TRIPS]),
             lateness_hist=hist,
+            stalls=int(h[L.H_STALLS]),
+            gc_runs=int(h[L.H_GC_RUNS]),
         )

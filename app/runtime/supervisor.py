@@ -28,10 +28,14 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass
+from multiprocessing.reduction import ForkingPickler
 from typing import Any
+
+import numpy as np
 
 from app.runtime import layout as L
 from app.runtime.protocol import (
+    MAX_COMMAND_BYTES,
     ExperimentRecord,
     RuntimeCommandError,
     RuntimeConfig,
@@ -282,6 +286,14 @@ class UnitRuntime:
         if not self.is_alive() or self._cmd is None:
             raise WorkerDiedError(f"{self.name}: the worker is not running ({self._state()})")
         rid = next(self._ids)
+        # pickled here, so the worker's control thread only ever unpickles a bounded
+        # message (its receiver thread reads the pipe; see app.runtime.inbox)
+        data = ForkingPickler.dumps((rid, name, args))
+        if len(data) > MAX_COMMAND_BYTES:
+            raise RuntimeCommandError(
+                f"command {name!r} is {len(data)} bytes pickled, more than the "
+                f"{MAX_COMMAND_BYTES} a command may carry (a shorter signal?)"
+            )
         fut: Future[Any] = Future()
         with self._lock:
             self._pending[rid] = fut
@@ -289,7 +301,7 @@ class UnitRuntime:
                 self._experiments[rid] = Future()
         try:
             with self._lock:
-                self._cmd.send((rid, name, args))
+                self._cmd.send_bytes(data)
         except (OSError, ValueError) as exc:
             with self._lock:
                 self._pending.pop(rid, None)
@@ -393,8 +405,14 @@ class UnitRuntime:
                         fut.set_result(payload)
                     else:
                         fut.set_exception(RuntimeCommandError(payload))
-            elif kind == "experiment":
-                _, rid, record = msg
+            elif kind == "experiment_raw":  # a header, then the records as raw bytes
+                _, rid, (target, n_samples, completed, error, count) = msg
+                try:
+                    data = conn.recv_bytes()
+                except (EOFError, OSError):
+                    break
+                records = np.frombuffer(bytearray(data), dtype=L.RECORD_DTYPE, count=count)
+                record = ExperimentRecord(target, n_samples, records, completed, error)
                 with self._lock:
                     exp = self._experiments.pop(rid, None)
                 if exp is not None:

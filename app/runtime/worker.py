@@ -12,17 +12,24 @@ import gc
 import os
 import queue
 import signal
+import sys
 import threading
 import traceback
 from multiprocessing.connection import Connection
 from typing import Any
 
+import numpy as np
+
 from app.runtime import layout as L
+from app.runtime.inbox import CommandInbox
 from app.runtime.loop import GuardedDriver, UnitLoop, build_law
-from app.runtime.pacing import Runner, apply_realtime_privileges
-from app.runtime.protocol import DriverSpec, Granted, RuntimeConfig
+from app.runtime.pacing import Runner, apply_realtime_privileges, drop_realtime_privileges
+from app.runtime.protocol import DriverSpec, ExperimentRecord, Granted, RuntimeConfig
 from app.runtime.selftest import run_limp_home_self_test
 from hardware.base import ThrottleDriver
+
+#: the worker's GIL switch interval in realtime pacing [s]
+GIL_SWITCH_INTERVAL_S = 1e-4
 
 
 def open_driver(spec: DriverSpec) -> ThrottleDriver:
@@ -66,13 +73,39 @@ class _Sender:
             if event is None:
                 return
             try:
-                self._conn.send(event)
+                if event[0] == "experiment":
+                    self._send_experiment(event[1], event[2])
+                else:
+                    self._conn.send(event)
             except (OSError, EOFError, ValueError):
                 return  # the app is gone
+
+    def _send_experiment(self, rid: int, rec: ExperimentRecord) -> None:
+        """A small header, then the records as raw bytes.
+
+        Pickling a record (megabytes for a long experiment) would hold the GIL for
+        milliseconds in one C call and stall the control thread; ``send_bytes`` writes
+        the buffer with the GIL released.
+        """
+        records = np.ascontiguousarray(rec.records)
+        header = (rec.target, rec.n_samples, rec.completed, rec.error, int(records.size))
+        self._conn.send(("experiment_raw", rid, header))
+        self._conn.send_bytes(records.view(np.uint8).data)
 
     def close(self, timeout_s: float = 5.0) -> None:
         self._q.put(None)
         self._thread.join(timeout_s)
+
+
+def _gc_counter(hdr: memoryview) -> Any:
+    """A gc callback counting collections in the header (0 expected: gc is disabled)."""
+
+    def count(phase: str, _info: dict[str, Any]) -> None:
+        if phase == "start":
+            hdr[L.H_GC_RUNS] += 1
+
+    hdr[L.H_GC_RUNS] = 0
+    return count
 
 
 def worker_main(
@@ -90,7 +123,9 @@ def worker_main(
             guarded = GuardedDriver(driver, hdr)
             law = build_law(config.law) if config.law is not None else None
             loop = UnitLoop(guarded, law, config, segment, sender.put)
-            runner = Runner(loop, cmd_conn, sender.reply, segment.hist_mv)
+            runner = Runner(
+                loop, CommandInbox(cmd_conn), sender.reply, segment.hist_mv, segment.stalls_mv
+            )
         except Exception as exc:
             sender.put(("startup_error", f"{type(exc).__name__}: {exc}"))
             raise SystemExit(1) from None
@@ -109,8 +144,20 @@ def worker_main(
             self_test = {"passed": True, "time_s": result.time_s, "reason": result.reason}
         else:
             hdr[L.H_SELF_TEST] = 0
+        realtime = config.pacing == "realtime"
+        if realtime:
+            # a control thread waking up while another thread of the worker holds the GIL
+            # in bytecode waits this long before it asks for it (default 5 ms: a stall
+            # of 5 missed deadlines); the helper threads only hold it for microseconds
+            sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+            runner.prime()  # start-up work before SCHED_FIFO (see Runner.prime)
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+        gc_counter = _gc_counter(hdr)
+        gc.callbacks.append(gc_counter)
         granted, line = Granted.NONE, "lockstep pacing: no affinity, no SCHED_FIFO"
-        if config.pacing == "realtime":
+        if realtime:
             granted, line = apply_realtime_privileges(config)
         hdr[L.H_GRANTED] = int(granted)
         hdr[L.H_PACING] = 1 if config.pacing == "realtime" else 0
@@ -123,11 +170,8 @@ def worker_main(
                 {"pid": os.getpid(), "granted": int(granted), "line": line, "self_test": self_test},
             )
         )
-        gc.collect()
-        gc.freeze()
-        gc.disable()
         try:
-            if config.pacing == "realtime":
+            if realtime:
                 runner.run_realtime()
             else:
                 runner.run_lockstep()
@@ -135,6 +179,9 @@ def worker_main(
             sender.put(("crash", traceback.format_exc()))
             raise
         finally:
+            if realtime:
+                drop_realtime_privileges()  # the shutdown runs as an ordinary thread
+            gc.callbacks.remove(gc_counter)
             gc.enable()
         hdr[L.H_STATE] = L.STATE_STOPPED
     finally:
