@@ -77,13 +77,23 @@ class Cause(enum.IntEnum):
     BLOCKED = 5
 
 
-def classify(late_ns: int, cpu_ns: int, wait_ns: int, steal_ns: int, others_cpu_ns: int) -> Cause:
+def classify(
+    late_ns: int,
+    cpu_ns: int,
+    wait_ns: int,
+    steal_ns: int,
+    others_cpu_ns: int,
+    switches: int = -1,
+) -> Cause:
     """The cause of a stall of ``late_ns`` from the window's accounting deltas [ns].
 
     The largest of run-queue wait (``PREEMPTED``), steal (``STOLEN``), the thread's own
     CPU time (``COMPUTING``) and the other threads' CPU time (``GIL``) explains it if it
     covers at least half the stall; otherwise the thread slept (``BLOCKED``). Negative
-    values mean "not available"; all of them negative gives ``UNKNOWN``.
+    values mean "not available"; all of them negative gives ``UNKNOWN``. Time that is
+    none of these with no context switch at all in the window (``switches == 0``: the
+    thread never left the CPU, yet did not run) is ``STOLEN`` too: the steal counter
+    only moves in 10 ms steps.
     """
     if late_ns <= 0:
         raise ValueError(f"late_ns must be > 0, got {late_ns}")
@@ -96,7 +106,9 @@ def classify(late_ns: int, cpu_ns: int, wait_ns: int, steal_ns: int, others_cpu_
         (others_cpu_ns, Cause.GIL),
     )
     amount, cause = max(candidates, key=lambda c: c[0])
-    return cause if 2 * amount >= late_ns else Cause.BLOCKED
+    if 2 * amount >= late_ns:
+        return cause
+    return Cause.STOLEN if switches == 0 else Cause.BLOCKED
 
 
 def _open(path: str) -> int | None:
@@ -201,7 +213,9 @@ class StallProbe:
         others_ns = -1
         if cpu_ns >= 0:
             others_ns = max(0, self._proc - old_proc - cpu_ns)
-        cause = classify(late_ns, cpu_ns, wait_ns, steal_ns, others_ns)
+        vcsw = self._ru.ru_nvcsw - old_ru.ru_nvcsw
+        ivcsw = self._ru.ru_nivcsw - old_ru.ru_nivcsw
+        cause = classify(late_ns, cpu_ns, wait_ns, steal_ns, others_ns, vcsw + ivcsw)
         phase = max(range(len(phases_ns)), key=phases_ns.__getitem__)
         n = int(self._hdr[L.H_STALLS])
         base = (n % L.STALL_SLOTS) * L.STALL_WORDS
@@ -214,8 +228,8 @@ class StallProbe:
             window_ns,
             cpu_ns,
             wait_ns,
-            self._ru.ru_nvcsw - old_ru.ru_nvcsw,
-            self._ru.ru_nivcsw - old_ru.ru_nivcsw,
+            vcsw,
+            ivcsw,
             phases_ns[2],
             commands,
             phases_ns[3],

@@ -121,8 +121,9 @@ def test_a_stall_is_skipped_not_burst_and_recorded(
     (stall,) = stalls
     assert stall.tick == 50 and 2.3e-3 <= stall.late_s < 2.4e-3
     assert stall.phase == Phase.SLEEP and stall.sleep_overshoot_s >= 2.5e-3
-    # the thread did not really run or wait for 2.5 ms: the scripted clock "slept"
-    assert stall.cause in (Cause.BLOCKED, Cause.UNKNOWN)
+    # the thread did not run, wait on a run queue or leave the CPU for those 2.5 ms (the
+    # scripted clock "slept"): unexplained time without a context switch reads as stolen
+    assert stall.cause in (Cause.STOLEN, Cause.BLOCKED, Cause.UNKNOWN)
 
 
 @pytest.mark.parametrize(
@@ -142,6 +143,12 @@ def test_classify_names_what_covers_the_stall(
 ) -> None:
     cpu, wait, steal, others = deltas_ns
     assert classify(10_000_000, cpu, wait, steal, others) == cause
+
+
+def test_unexplained_time_without_a_context_switch_is_stolen() -> None:
+    # 3 ms in the tick body, 0.8 ms of it on the CPU, no switch: the vCPU did not run
+    assert classify(3_000_000, 800_000, 0, 0, 0, switches=0) == Cause.STOLEN
+    assert classify(3_000_000, 800_000, 0, 0, 0, switches=1) == Cause.BLOCKED
 
 
 def test_classify_refuses_a_stall_that_is_not_late() -> None:
