@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.control.law import ControlLaw, DeadZone, LawConfig
+from core.control.trajectory import InverseModel
 from core.design.lqg import ControllerWeights, LqgDesign, LqgWeights, ObserverWeights, design_lqg
 from core.design.model import DiscreteModel, make_model
 from core.design.presets import preset
@@ -48,7 +49,7 @@ def thesis_law(dead_zone: DeadZone, **config: object) -> ControlLaw:
 # and its disturbance observer are stronger there.
 TUNED_WEIGHTS = {
     "above": {"theta": 4.0, "omega": 2e-4, "integral": 0.01, "disturbance": 1.0},
-    "below": {"theta": 4.0, "omega": 4e-4, "integral": 0.01, "disturbance": 3.0},
+    "below": {"theta": 4.0, "omega": 4e-4, "integral": 0.01, "disturbance": 1.0},
 }
 
 
@@ -124,23 +125,46 @@ def tuned_designs_from_models(
 
 
 TUNED_CONFIG = {
-    "compensation": "soft",
-    "soft_band_deg": 0.6,
-    "soften_samples": 0,
-    "feedforward": True,
-    "disturbance_feedback": True,
+    "trajectory_rad_s": 300.0,
+    "trajectory_step_deg": 3.0,
+    "trajectory_exponent": 0.5,
+    "hold_band_deg": 0.04,
+    "hold_window": 32,
+    "hold_release_deg": 0.07,
+    "hold_below_only": True,
     "anti_windup": "clamping",
     "shared_observer": True,
 }
 
 
 def tuned_law_from_models(
-    above: DiscreteModel, below: DiscreteModel, dead_zone: DeadZone, voltage_limit_v: float = 12.0
+    above: DiscreteModel,
+    below: DiscreteModel,
+    dead_zone: DeadZone,
+    voltage_limit_v: float = 12.0,
+    friction_v: tuple[float, float] | None = None,
+    template_unit: UnitParams | None = None,
 ) -> ControlLaw:
-    """The tuned controller designed from given models (see :func:`to_physical_basis`)."""
-    a, b = tuned_designs_from_models(above, below)
+    """The tuned controller designed from given models (see :func:`to_physical_basis`).
+
+    The feed-forward's inverse model comes from the models themselves (motor, inertia,
+    per-side stiffness and damping, read off their physical-basis form); the kinetic
+    friction ``(above, below)`` [V] from ``friction_v`` (e.g. an identification's
+    friction test) or else the template unit's.
+    """
+    unit = template_unit or nominal_unit()
+    a, b = tuned_designs_from_models(above, below, unit)
+    if friction_v is None:
+        friction_v = (
+            unit.volts(unit.kinetic_friction_above_nm),
+            unit.volts(unit.kinetic_friction_below_nm),
+        )
+    inverse = InverseModel.from_physical_models(
+        a.model.A, b.model.A, a.model.B, a.model.h_s, friction_v[0], friction_v[1],
+        max(unit.overlap_deg / 2.0, 0.05),
+    )  # fmt: skip
     cfg = LawConfig(voltage_limit_v=voltage_limit_v, **TUNED_CONFIG)  # type: ignore[arg-type]
-    return ControlLaw(a, b, dead_zone, cfg)
+    return ControlLaw(a, b, dead_zone, cfg, inverse=inverse)
 
 
 def make_law(
@@ -152,5 +176,6 @@ def make_law(
     if name == "tuned":
         above, below = tuned_designs(unit, temperature_c)
         cfg = LawConfig(voltage_limit_v=unit.voltage_limit_v, **TUNED_CONFIG)  # type: ignore[arg-type]
-        return ControlLaw(above, below, dead_zone, cfg)
+        inverse = InverseModel.from_unit(unit, temperature_c)
+        return ControlLaw(above, below, dead_zone, cfg, inverse=inverse)
     raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")

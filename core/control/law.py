@@ -14,6 +14,8 @@ from typing import Protocol
 import numpy as np
 
 from core.control import kernel as K
+from core.control import trajectory as T
+from core.control.trajectory import InverseModel
 from core.design.lqg import LqgDesign
 
 COMPENSATIONS = {
@@ -70,6 +72,16 @@ class LawConfig:
     feedforward_by_reference : take the feed-forward's steady state from the model of
         the reference's side of the dead-zone (a step through it aims at the target's
         equilibrium from the start) instead of the active region's
+    trajectory_rad_s : when set, two-degree-of-freedom tracking
+        (:mod:`core.control.trajectory`): each reference step becomes a 4th-order
+        trajectory of this bandwidth (for steps up to ``trajectory_step_deg``, falling as
+        ``|Δ|^-trajectory_exponent`` beyond), the plant's inverse along it is the
+        feed-forward, and the LQG regulates the deviation (needs an inverse model); the
+        compensation, feed-forward and prefilter options above are then unused
+    hold_band_deg : hold the mean voltage once the trajectory has arrived and the mean
+        error over ``hold_window`` samples is within this band (0: never); released
+        beyond ``hold_release_deg`` or on a new reference; only below the dead-zone
+        (where static friction holds the plate) when ``hold_below_only``
     """
 
     compensation: str = "hard"
@@ -90,6 +102,14 @@ class LawConfig:
     shared_observer: bool = False
     reference_model_rad_s: float = 0.0
     feedforward_by_reference: bool = False
+    trajectory_rad_s: float = 0.0
+    trajectory_step_deg: float = 3.0
+    trajectory_exponent: float = 0.5
+    hold_band_deg: float = 0.0
+    hold_release_deg: float = 0.07
+    hold_window: int = 32
+    hold_below_only: bool = True
+    discrete_feedforward: bool = True
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -103,6 +123,16 @@ class LawConfig:
             raise ValueError(f"anti_windup={self.anti_windup!r}: use 'tracking' or 'clamping'")
         if self.voltage_limit_v <= 0:
             raise ValueError(f"voltage_limit_v must be positive, got {self.voltage_limit_v}")
+        if self.trajectory_rad_s < 0 or self.trajectory_step_deg <= 0:
+            raise ValueError(
+                f"trajectory_rad_s={self.trajectory_rad_s} must be >= 0 and "
+                f"trajectory_step_deg={self.trajectory_step_deg} positive"
+            )
+        if self.hold_window < 2 or self.hold_release_deg < self.hold_band_deg:
+            raise ValueError(
+                f"hold_window={self.hold_window} must be >= 2 and hold_release_deg="
+                f"{self.hold_release_deg} at least hold_band_deg={self.hold_band_deg}"
+            )
 
 
 class Estimator(Protocol):
@@ -134,6 +164,7 @@ class ControlLaw:
     dead_zone: DeadZone
     config: LawConfig = field(default_factory=LawConfig)
     estimator: Estimator | None = None
+    inverse: InverseModel | None = None
 
     def __post_init__(self) -> None:
         n = self.above.model.A.shape[0]
@@ -184,7 +215,36 @@ class ControlLaw:
         self._stage: _TwoStage | None = None
         self._reference = self.dead_zone.dzpos_deg
         self._commanded = self._reference
+        self._trajectory = c.trajectory_rad_s > 0
+        if self._trajectory:
+            if self.inverse is None:
+                raise ValueError("trajectory_rad_s is set but the law has no inverse model")
+            self._mp, self._ua, self._uv, self._la, self._lv = self.inverse.pack()
+            tcfg = np.zeros(T.N_TCONFIG)
+            tcfg[T.T_VMAX] = c.voltage_limit_v
+            tcfg[T.T_HOLD_BAND] = c.hold_band_deg
+            tcfg[T.T_HOLD_RELEASE] = c.hold_release_deg
+            tcfg[T.T_HOLD_BELOW] = 1.0 if c.hold_below_only else 0.0
+            tcfg[T.T_H] = c.h_s
+            tcfg[T.T_DISCRETE] = 1.0 if c.discrete_feedforward else 0.0
+            self._tcfg = tcfg
+            self._ts = np.zeros(T.N_TSTATE)
+            self._ebuf = np.zeros(c.hold_window)
+            self._vbuf = np.zeros(c.hold_window)
+            self._pair = np.zeros((2, 3))
+            self._retarget(self._reference, self._reference)
         self.set_dead_zone(self.dead_zone)
+
+    def _retarget(self, target_deg: float, from_deg: float) -> None:
+        c = self.config
+        w = T.trajectory_bandwidth(
+            target_deg - from_deg, c.trajectory_rad_s, c.trajectory_step_deg, c.trajectory_exponent
+        )
+        self._phi_t, self._gam_t = T.trajectory_matrices(w, c.h_s)
+        self._ts[T.TS_TARGET] = target_deg
+        self._ts[T.TS_HELD] = 0.0
+        self._ts[T.TS_K] = 0.0
+        self._ebuf[:] = 0.0
 
     # --- reference handling ----------------------------------------------------------
     def check_reference(self, reference_deg: float) -> None:
@@ -240,6 +300,12 @@ class ControlLaw:
         self._reference = float(angle_deg)
         self._commanded = float(angle_deg)
         self._stage = None
+        if self._trajectory:
+            self._xh[:] = 0.0
+            self._ts[:] = 0.0
+            self._ts[T.TS_P] = float(angle_deg)
+            self._vbuf[:] = 0.0
+            self._retarget(float(angle_deg), float(angle_deg))
 
     def update(self, angle_deg: float, reference_deg: float | None = None) -> float:
         """One tick: returns the motor voltage for the next sample."""
@@ -253,7 +319,54 @@ class ControlLaw:
                     self._stage = None
             else:
                 self._stage.settled = 0
-        v = K.tick(
+        if self._trajectory:
+            v = self._tick_trajectory(angle_deg)
+        else:
+            v = self._tick(angle_deg)
+        if self.estimator is not None:
+            new = self.estimator.update(self, angle_deg, v)
+            if new is not None:
+                self.set_dead_zone(new)
+        return v
+
+    def _tick_trajectory(self, angle_deg: float) -> float:
+        ts = self._ts
+        # no hold while an estimator adapts: a plate held in static friction tells the
+        # disturbance observer about friction, not about the edges (it biased b_l by 6 %)
+        self._tcfg[T.T_HOLD_BAND] = 0.0 if self.estimator is not None else self.config.hold_band_deg
+        if self._reference != ts[T.TS_TARGET]:
+            self._retarget(self._reference, float(ts[T.TS_P]))
+        dz = self.dead_zone
+        return T.tick_trajectory(
+            angle_deg,
+            self._cfg,
+            self._tcfg,
+            self._phi_t,
+            self._gam_t,
+            self._mp,
+            self._ua,
+            self._uv,
+            self._la,
+            self._lv,
+            self._phi,
+            self._gam,
+            self._co,
+            self._ll,
+            self._kk,
+            self._xh,
+            self._xi,
+            ts,
+            self._ebuf,
+            self._vbuf,
+            self._pair,
+            self._st,
+            dz.dzpos_deg,
+            dz.b_u_v,
+            dz.b_l_v,
+        )
+
+    def _tick(self, angle_deg: float) -> float:
+        return K.tick(
             angle_deg,
             self._reference,
             self._cfg,
@@ -268,11 +381,6 @@ class ControlLaw:
             self._xi,
             self._st,
         )
-        if self.estimator is not None:
-            new = self.estimator.update(self, angle_deg, v)
-            if new is not None:
-                self.set_dead_zone(new)
-        return v
 
     # --- estimates and telemetry -----------------------------------------------------
     def set_dead_zone(self, dz: DeadZone) -> None:
@@ -287,6 +395,12 @@ class ControlLaw:
         return "above" if self._st[K.S_REGION] == 0.0 else "below"
 
     @property
+    def holding(self) -> bool:
+        """True while the trajectory law holds a stuck plate's voltage (see
+        :mod:`core.control.trajectory`)."""
+        return self._trajectory and bool(self._ts[T.TS_HELD] != 0.0)
+
+    @property
     def compensation_v(self) -> float:
         return float(self._st[K.S_COMP])
 
@@ -297,7 +411,8 @@ class ControlLaw:
     @property
     def disturbance_estimate_v(self) -> float:
         """The active observer's input-disturbance state [V]."""
-        j = 0 if self.config.shared_observer else int(self._st[K.S_REGION])
+        shared = self.config.shared_observer or self._trajectory
+        j = 0 if shared else int(self._st[K.S_REGION])
         return float(self._xh[j, -1])
 
     @property

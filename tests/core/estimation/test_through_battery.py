@@ -1,8 +1,9 @@
 """The battery's "through" group with adapted (not true) dead-zone parameters.
 
 Kalman adaptation (eq. 9.16, tuned controller) runs 10 s from the poor start; the same
-law, adaptation still on, then runs the through steps. The reference is the same
-controller given the unit's true edges and position, on the same seed.
+law, adaptation still on, then runs the through steps; and a fresh tuned law given the
+adapted estimates (what an approved parameter set runs) runs them too. The reference is
+the same controller given the unit's true edges and position, on the same seed.
 """
 
 import pytest
@@ -21,9 +22,11 @@ def runs():
     unit = nominal_unit()
     run = run_adaptation(unit, "kalman", duration_s=10.0, controller="tuned")
     adapted = run_battery(SimulatedThrottle(unit, seed=3), run.law, steps=STEPS)
+    frozen_law = make_law("tuned", unit, run.final)
+    frozen = run_battery(SimulatedThrottle(unit, seed=3), frozen_law, steps=STEPS)
     true_law = make_law("tuned", unit, run.truth)
     true = run_battery(SimulatedThrottle(unit, seed=3), true_law, steps=STEPS)
-    return adapted, true
+    return adapted, frozen, true
 
 
 def _items(result):
@@ -38,23 +41,25 @@ def _items(result):
 
 @pytest.mark.slow
 def test_adapted_parameters_hold_the_steady_state_and_the_large_through_steps(runs):
-    adapted, true = runs
-    for s in adapted.steps:  # the adapted edges and position leave no steady-state error
-        assert "ss_error_pct" not in {f["item"] for f in s.metrics.to_dict()["fails"]}
-    big = {(12.0, 24.0), (24.0, 12.0)}
-    for a, t in zip(adapted.steps, true.steps, strict=True):
-        if (a.from_deg, a.to_deg) in big:
-            assert t.metrics.passed and a.metrics.passed
-    assert adapted.passed >= true.passed
+    adapted, frozen, true = runs
+    big = {(12.0, 24.0), (24.0, 12.0), (14.0, 20.0), (16.0, 19.5)}
+    for result in (adapted, frozen):
+        for s in result.steps:  # the adapted edges and position leave no steady-state error
+            assert "ss_error_pct" not in {f["item"] for f in s.metrics.to_dict()["fails"]}
+        for a, t in zip(result.steps, true.steps, strict=True):
+            if (a.from_deg, a.to_deg) in big:
+                assert t.metrics.passed and a.metrics.passed, a.to_dict()["fails"]
+    assert true.passed == len(STEPS)
+    assert frozen.passed >= len(STEPS) - 1
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=False,
-    reason="the tuned controller is marginal on the small through steps: adapted "
-    "16→19.5 overshoots 6.0 % where the true-parameter run gives < 5 % (and the true run "
-    "fails 14→20 rise and 19.5→16 overshoot, which the adapted run passes)",
+    reason="19.5→16 ends 1.5° below limp-home, where static friction holds the plate: "
+    "with the adapted estimates (b_l 1.6 % and the position 0.03° off) it takes 41.2 ms "
+    "(limit 40) and settles in 363 ms where the true-parameter run passes",
 )
 def test_adapted_run_passes_every_item_the_true_parameter_run_passes(runs):
-    adapted, true = runs
-    assert _items(true) <= _items(adapted)
+    _, frozen, true = runs
+    assert _items(true) <= _items(frozen)

@@ -1,0 +1,438 @@
+"""Two-degree-of-freedom tracking: a planned trajectory, its model-inverse feed-forward,
+and the LQG regulating the deviation from it.
+
+A step in the reference is not handed to the feedback as a step. A critically damped
+fourth-order filter turns it into a smooth trajectory ``θ_d(t)`` with continuous
+velocity, acceleration and jerk (its bandwidth falls with the square root of the step
+size, so large steps do not ask for more than the 12 V the motor has). The plant's
+inverse along that trajectory gives the voltage that would move an ideal plate exactly
+on it (``J θ̈ = Km i − T_spring(θ) − D θ̇ − F_c sgn θ̇``, ``L i̇ = u − R i − Km θ̇``):
+
+    i_d = (J α_d + D ω_d + T_s(θ_d) + F_c s(ω_d)) / Km
+    u_ff = L di_d/dt + R i_d + Km ω_d
+
+with the spring torque from the dead-zone estimates (``b_u``, ``b_l`` and the position,
+so the adaptation's estimates move it) plus the spring maps' rise away from limp-home,
+falling linearly to zero inside the overlap band. The LQG designs of the two regions
+(physical state basis ``[θ, ω, i]``, one shared observer whose matrices switch with the
+trajectory's side) see only the deviation ``y − θ_d`` and the voltage beyond the
+feed-forward, so the loop's own gains need not make the step: they correct what the
+model does not know (friction's stick-slip, gain errors, noise).
+
+Static friction below the dead-zone (seven times that above) makes the last hundredth of
+a degree a stick-slip lottery under noise: a stuck plate is pushed until it breaks away,
+and jumps. The *hold*: once the trajectory has arrived and the mean error over a window
+is within ``hold_band_deg``, the loop holds the window's mean voltage (the plate is stuck
+there, so friction keeps it); any reference change or a mean error beyond
+``hold_release_deg`` releases it, bumplessly (the controller's states were frozen).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numba import njit
+
+from core.control.kernel import S_COMP, S_REGION, S_UD, S_V
+from core.plant.params import DEG, UnitParams
+
+# inverse-model parameter vector
+M_J, M_KM, M_R, M_L, M_DU, M_DL, M_FU, M_FL, M_BAND, M_V0 = range(10)
+N_MODEL = 10
+# trajectory / hold configuration
+T_VMAX, T_HOLD_BAND, T_HOLD_RELEASE, T_HOLD_BELOW, T_H, T_DISCRETE = range(6)
+N_TCONFIG = 6
+# trajectory / hold state
+(TS_P, TS_V, TS_A, TS_J, TS_TARGET, TS_HELD, TS_VHOLD, TS_K, TS_COMP, TS_FF) = range(10)
+N_TSTATE = 10
+
+
+@dataclass(frozen=True)
+class InverseModel:
+    """What the feed-forward knows of the plant (SI units; spring tables in volts).
+
+    ``rise_*`` give the static voltage beyond the dead-zone edge against the offset from
+    the dead-zone position (deg → V, both increasing from 0 at offset 0), i.e. the spring
+    map without its preload, in motor volts at standstill.
+    """
+
+    inertia_kgm2: float
+    torque_constant_nm_per_a: float
+    resistance_ohm: float
+    inductance_h: float
+    damping_above_nms: float
+    damping_below_nms: float
+    friction_above_v: float
+    friction_below_v: float
+    overlap_half_deg: float
+    rise_above_deg: tuple[float, ...]
+    rise_above_v: tuple[float, ...]
+    rise_below_deg: tuple[float, ...]
+    rise_below_v: tuple[float, ...]
+    friction_velocity_rad_s: float = 0.05
+
+    @staticmethod
+    def from_unit(unit: UnitParams, temperature_c: float | None = None) -> InverseModel:
+        """The unit's own physics (its spring maps, motor, damping and kinetic friction)."""
+        r = unit.resistance_ohm if temperature_c is None else unit.resistance_at(temperature_c)
+
+        def rise(spring_offsets: tuple[float, ...], torques: tuple[float, ...]):
+            v = tuple((t - torques[0]) * r / unit.torque_constant_nm_per_a for t in torques)
+            return spring_offsets, v
+
+        ua, uv = rise(unit.spring_upper.offsets_deg, unit.spring_upper.torque_nm)
+        la, lv = rise(unit.spring_lower.offsets_deg, unit.spring_lower.torque_nm)
+        return InverseModel(
+            inertia_kgm2=unit.inertia_kgm2,
+            torque_constant_nm_per_a=unit.torque_constant_nm_per_a,
+            resistance_ohm=r,
+            inductance_h=unit.inductance_h,
+            damping_above_nms=unit.damping_above_nms,
+            damping_below_nms=unit.damping_below_nms,
+            friction_above_v=unit.volts(unit.kinetic_friction_above_nm, temperature_c),
+            friction_below_v=unit.volts(unit.kinetic_friction_below_nm, temperature_c),
+            overlap_half_deg=max(unit.overlap_deg / 2.0, 0.05),
+            rise_above_deg=ua,
+            rise_above_v=uv,
+            rise_below_deg=la,
+            rise_below_v=lv,
+        )
+
+    @staticmethod
+    def from_physical_models(
+        A_above: np.ndarray,
+        A_below: np.ndarray,
+        B: np.ndarray,
+        h_s: float,
+        friction_above_v: float,
+        friction_below_v: float,
+        overlap_half_deg: float,
+    ) -> InverseModel:
+        """From discrete models in the physical basis ``[θ rad, ω, i]`` (e.g. identified
+        models brought there by :func:`core.control.factory.to_physical_basis`): each
+        side's spring is linear with the model's stiffness."""
+        params = []
+        for A in (A_above, A_below):
+            n = A.shape[0]
+            big = np.zeros((n + 1, n + 1))
+            big[:n, :n] = A
+            big[:n, n] = np.asarray(B).ravel()
+            big[n, n] = 1.0
+            c = np.real(scipy.linalg.logm(big)) / h_s
+            Ac, bc = c[:n, :n], c[:n, n]
+            ind = 1.0 / bc[2]
+            res = -Ac[2, 2] * ind
+            km = -Ac[2, 1] * ind
+            j = km / Ac[1, 2]
+            params.append((j, km, res, ind, -Ac[1, 0] * j, -Ac[1, 1] * j))
+        (j, km, res, ind, k_a, d_a), (_, _, _, _, k_b, d_b) = params
+        span = 90.0
+        return InverseModel(
+            inertia_kgm2=j,
+            torque_constant_nm_per_a=km,
+            resistance_ohm=res,
+            inductance_h=ind,
+            damping_above_nms=d_a,
+            damping_below_nms=d_b,
+            friction_above_v=friction_above_v,
+            friction_below_v=friction_below_v,
+            overlap_half_deg=overlap_half_deg,
+            rise_above_deg=(0.0, span),
+            rise_above_v=(0.0, k_a * span * DEG * res / km),
+            rise_below_deg=(0.0, span),
+            rise_below_v=(0.0, k_b * span * DEG * res / km),
+        )
+
+    def pack(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(parameter vector, above offsets, above volts, below offsets, below volts)."""
+        p = np.zeros(N_MODEL)
+        p[M_J] = self.inertia_kgm2
+        p[M_KM] = self.torque_constant_nm_per_a
+        p[M_R] = self.resistance_ohm
+        p[M_L] = self.inductance_h
+        p[M_DU] = self.damping_above_nms
+        p[M_DL] = self.damping_below_nms
+        p[M_FU] = self.friction_above_v
+        p[M_FL] = self.friction_below_v
+        p[M_BAND] = self.overlap_half_deg
+        p[M_V0] = self.friction_velocity_rad_s
+        arr = [np.asarray(x, dtype=np.float64) for x in (
+            self.rise_above_deg, self.rise_above_v, self.rise_below_deg, self.rise_below_v
+        )]  # fmt: skip
+        return p, arr[0], arr[1], arr[2], arr[3]
+
+
+def trajectory_matrices(w_rad_s: float, h_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """ZOH transition of the critically damped 4th-order filter ``(w/(s+w))⁴``.
+
+    States ``[θ, θ', θ'', θ''']``; returns ``(Φ (4, 4), Γ (4,))`` for the target as input.
+    """
+    w = float(w_rad_s)
+    if not w > 0:
+        raise ValueError(f"trajectory bandwidth must be positive, got {w}")
+    a = np.array(
+        [[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [-(w**4), -4 * w**3, -6 * w**2, -4 * w]],
+        dtype=float,
+    )
+    big = np.zeros((5, 5))
+    big[:4, :4] = a * h_s
+    big[3, 4] = w**4 * h_s
+    e = scipy.linalg.expm(big)
+    return e[:4, :4].copy(), e[:4, 4].copy()
+
+
+def trajectory_bandwidth(
+    step_deg: float, w_rad_s: float, reference_step_deg: float, exponent: float
+) -> float:
+    """Bandwidth for a step: ``w`` up to the reference step, falling as ``|Δ|^-exponent``."""
+    size = max(abs(step_deg), 1e-9)
+    return w_rad_s * min(1.0, (reference_step_deg / size) ** exponent)
+
+
+@njit(cache=True, inline="always")
+def _rise(off: float, xs: np.ndarray, ys: np.ndarray) -> tuple[float, float]:
+    """Rise above the edge [V] and its slope [V/deg] at an offset ≥ 0 (extrapolated)."""
+    n = xs.shape[0]
+    k = 0
+    while k < n - 2 and off >= xs[k + 1]:
+        k += 1
+    slope = (ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k])
+    return ys[k] + slope * (off - xs[k]), slope
+
+
+@njit(cache=True)
+def spring_voltage(
+    off_deg: float,
+    b_u: float,
+    b_l: float,
+    p: np.ndarray,
+    ua: np.ndarray,
+    uv: np.ndarray,
+    la: np.ndarray,
+    lv: np.ndarray,
+) -> tuple[float, float, float]:
+    """Static holding voltage at an offset from the dead-zone position.
+
+    Returns (voltage [V], its slope [V/deg], the preload part [V]): the edge plus the
+    spring's rise, falling linearly to zero inside the overlap band.
+    """
+    w = p[M_BAND]
+    if off_deg >= w:
+        r, s = _rise(off_deg, ua, uv)
+        return b_u + r, s, b_u
+    if off_deg <= -w:
+        r, s = _rise(-off_deg, la, lv)
+        return b_l - r, s, b_l
+    if off_deg >= 0.0:
+        r, _ = _rise(w, ua, uv)
+        return (b_u + r) * off_deg / w, (b_u + r) / w, b_u * off_deg / w
+    r, _ = _rise(w, la, lv)
+    return (b_l - r) * (-off_deg) / w, -(b_l - r) / w, b_l * (-off_deg) / w
+
+
+@njit(cache=True)
+def feedforward(
+    p_deg: float,
+    v_deg_s: float,
+    a_deg_s2: float,
+    j_deg_s3: float,
+    dz: float,
+    b_u: float,
+    b_l: float,
+    p: np.ndarray,
+    ua: np.ndarray,
+    uv: np.ndarray,
+    la: np.ndarray,
+    lv: np.ndarray,
+) -> tuple[float, float]:
+    """Model-inverse voltage along the trajectory, and its preload part [V]."""
+    om, al, je = v_deg_s * DEG, a_deg_s2 * DEG, j_deg_s3 * DEG
+    vs, slope, pre = spring_voltage(p_deg - dz, b_u, b_l, p, ua, uv, la, lv)
+    km, r = p[M_KM], p[M_R]
+    above = p_deg >= dz
+    d = p[M_DU] if above else p[M_DL]
+    fric = p[M_FU] if above else p[M_FL]
+    v0 = p[M_V0]
+    s = math.tanh(om / v0)
+    ds = (1.0 - s * s) / v0 * al
+    # spring torque in current: vs / R; its rate: slope [V/deg] · θ' [deg/s] / R
+    i_d = (p[M_J] * al + d * om) / km + (vs + fric * s) / r
+    di_d = (p[M_J] * je + d * al) / km + (slope * v_deg_s + fric * ds) / r
+    return p[M_L] * di_d + r * i_d + km * om, pre
+
+
+@njit(cache=True)
+def current_demand(
+    p_deg: float,
+    v_deg_s: float,
+    a_deg_s2: float,
+    dz: float,
+    b_u: float,
+    b_l: float,
+    p: np.ndarray,
+    ua: np.ndarray,
+    uv: np.ndarray,
+    la: np.ndarray,
+    lv: np.ndarray,
+) -> float:
+    """Armature current that moves the ideal plate on the trajectory point [A]."""
+    om, al = v_deg_s * DEG, a_deg_s2 * DEG
+    vs, _, _ = spring_voltage(p_deg - dz, b_u, b_l, p, ua, uv, la, lv)
+    above = p_deg >= dz
+    d = p[M_DU] if above else p[M_DL]
+    fric = p[M_FU] if above else p[M_FL]
+    return (p[M_J] * al + d * om) / p[M_KM] + (vs + fric * math.tanh(om / p[M_V0])) / p[M_R]
+
+
+@njit(cache=True)
+def feedforward_step(
+    x0: np.ndarray,
+    x1: np.ndarray,
+    h_s: float,
+    dz: float,
+    b_u: float,
+    b_l: float,
+    p: np.ndarray,
+    ua: np.ndarray,
+    uv: np.ndarray,
+    la: np.ndarray,
+    lv: np.ndarray,
+) -> float:
+    """The sample's voltage that takes the armature current from the demand at the
+    trajectory point ``x0`` to that at the next point ``x1`` (the armature's exact ZOH
+    step with the back-EMF of the mean speed), so a fast change of the demand, as when
+    the trajectory crosses the overlap band within a sample, is not lost between samples.
+    """
+    i0 = current_demand(x0[0], x0[1], x0[2], dz, b_u, b_l, p, ua, uv, la, lv)
+    i1 = current_demand(x1[0], x1[1], x1[2], dz, b_u, b_l, p, ua, uv, la, lv)
+    r = p[M_R]
+    a = math.exp(-r * h_s / p[M_L])
+    emf = p[M_KM] * 0.5 * (x0[1] + x1[1]) * DEG
+    return r * (i1 - a * i0) / (1.0 - a) + emf
+
+
+@njit(cache=True)
+def tick_trajectory(
+    y_deg: float,
+    law_cfg: np.ndarray,
+    tcfg: np.ndarray,
+    phi_t: np.ndarray,
+    gam_t: np.ndarray,
+    mp: np.ndarray,
+    ua: np.ndarray,
+    uv: np.ndarray,
+    la: np.ndarray,
+    lv: np.ndarray,
+    phi: np.ndarray,
+    gam: np.ndarray,
+    co: np.ndarray,
+    ll: np.ndarray,
+    kk: np.ndarray,
+    xh: np.ndarray,
+    xi: np.ndarray,
+    ts: np.ndarray,
+    ebuf: np.ndarray,
+    vbuf: np.ndarray,
+    pair: np.ndarray,
+    st: np.ndarray,
+    dz: float,
+    b_u: float,
+    b_l: float,
+) -> float:
+    """One tick of the trajectory-tracking law: measured angle in, motor voltage out.
+
+    ``ts`` holds the trajectory state and the target; the region designs' arrays are
+    those of :mod:`core.control.kernel` (row 0 of ``xh`` and ``xi[0]`` are the shared
+    observer and integrator, row 2 is scratch).
+    """
+    m = phi.shape[1]
+    n = m - 1
+    h = tcfg[T_H]
+    r = ts[TS_TARGET]
+    nb = ebuf.shape[0]
+    k = int(ts[TS_K])
+    ebuf[k % nb] = y_deg - r
+    ts[TS_K] = k + 1.0
+    done = abs(r - ts[TS_P]) < 1e-3 and abs(ts[TS_V]) < 0.5
+    mean_e = 0.0
+    lo = 1e9
+    hi = -1e9
+    for q in range(nb):
+        mean_e += ebuf[q]
+        lo = min(lo, ebuf[q])
+        hi = max(hi, ebuf[q])
+    mean_e /= nb
+    band = tcfg[T_HOLD_BAND]
+    if ts[TS_HELD] != 0.0:
+        if not done or abs(mean_e) > tcfg[T_HOLD_RELEASE]:
+            ts[TS_HELD] = 0.0
+    elif (
+        band > 0.0
+        and done
+        and k >= nb
+        and abs(mean_e) < band
+        and hi - lo < 3.0 * band
+        and (tcfg[T_HOLD_BELOW] == 0.0 or r < dz - 1.0)
+    ):
+        ts[TS_HELD] = 1.0
+    # the trajectory's present point
+    p_d, v_d, a_d, j_d = ts[TS_P], ts[TS_V], ts[TS_A], ts[TS_J]
+    # advance the trajectory for the next tick (in place, exact ZOH)
+    nxt0 = phi_t[0, 0] * p_d + phi_t[0, 1] * v_d + phi_t[0, 2] * a_d + phi_t[0, 3] * j_d
+    nxt1 = phi_t[1, 0] * p_d + phi_t[1, 1] * v_d + phi_t[1, 2] * a_d + phi_t[1, 3] * j_d
+    nxt2 = phi_t[2, 0] * p_d + phi_t[2, 1] * v_d + phi_t[2, 2] * a_d + phi_t[2, 3] * j_d
+    nxt3 = phi_t[3, 0] * p_d + phi_t[3, 1] * v_d + phi_t[3, 2] * a_d + phi_t[3, 3] * j_d
+    ts[TS_P] = nxt0 + gam_t[0] * r
+    ts[TS_V] = nxt1 + gam_t[1] * r
+    ts[TS_A] = nxt2 + gam_t[2] * r
+    ts[TS_J] = nxt3 + gam_t[3] * r
+    if ts[TS_HELD] != 0.0:
+        st[S_V] = ts[TS_VHOLD]
+        return ts[TS_VHOLD]
+    vmax = tcfg[T_VMAX]
+    if tcfg[T_DISCRETE] != 0.0:
+        pair[0, 0], pair[0, 1], pair[0, 2] = p_d, v_d, a_d
+        pair[1, 0], pair[1, 1], pair[1, 2] = ts[TS_P], ts[TS_V], ts[TS_A]
+        vff = feedforward_step(pair[0], pair[1], h, dz, b_u, b_l, mp, ua, uv, la, lv)
+    else:
+        vff, _ = feedforward(p_d, v_d, a_d, j_d, dz, b_u, b_l, mp, ua, uv, la, lv)
+    vff = min(vmax, max(-vmax, vff))
+    j = 0 if p_d >= dz else 1
+    u_fb = -ll[j, n] * xi[0] - xh[0, n]
+    for q in range(n):
+        u_fb -= ll[j, q] * xh[0, q]
+    v = min(vmax, max(-vmax, vff + u_fb))
+    u_a = v - vff
+    # integrate the tracking error, unless that pushes further into saturation
+    ey = y_deg - p_d
+    li = ll[j, n]
+    if not (u_a != u_fb and (u_fb - u_a) * (-li) * (-ey) > 0.0):
+        xi[0] += h * (-ey)
+    innov = ey
+    for q in range(m):
+        innov -= co[j, q] * xh[0, q]
+    for q in range(m):
+        acc = gam[j, q] * u_a + kk[j, q] * innov
+        for s in range(m):
+            acc += phi[j, q, s] * xh[0, s]
+        xh[2, q] = acc
+    for q in range(m):
+        xh[0, q] = xh[2, q]
+    vbuf[k % nb] = v
+    total = 0.0
+    for q in range(nb):
+        total += vbuf[q]
+    ts[TS_VHOLD] = total / nb
+    # the dead-zone compensation this voltage holds, as an estimator sees it: the edge
+    # at the measured angle (the thesis' u = u_d + b)
+    _, _, comp = spring_voltage(y_deg - dz, b_u, b_l, mp, ua, uv, la, lv)
+    ts[TS_COMP] = comp
+    ts[TS_FF] = vff
+    st[S_V] = v
+    st[S_REGION] = j
+    st[S_UD] = v - comp
+    st[S_COMP] = comp
+    return v
