@@ -82,6 +82,12 @@ class LawConfig:
         error over ``hold_window`` samples is within this band (0: never); released
         beyond ``hold_release_deg`` or on a new reference; only below the dead-zone
         (where static friction holds the plate) when ``hold_below_only``
+    discrete_feedforward : the trajectory's inverse per sample (the armature's exact
+        step between the demands at this point and the next) instead of the continuous
+        inverse at the point; open loop it follows the trajectory better through the
+        overlap band (0.42° against 1.75° worst, 20→14° at 80 rad/s), but in closed loop
+        the battery is the same and it biased the Kalman adaptation at 120 °C (b_l
+        +7.1 % against −1.1 %), so the continuous inverse is the default
     """
 
     compensation: str = "hard"
@@ -109,7 +115,7 @@ class LawConfig:
     hold_release_deg: float = 0.07
     hold_window: int = 32
     hold_below_only: bool = True
-    discrete_feedforward: bool = True
+    discrete_feedforward: bool = False
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -336,7 +342,6 @@ class ControlLaw:
         self._tcfg[T.T_HOLD_BAND] = 0.0 if self.estimator is not None else self.config.hold_band_deg
         if self._reference != ts[T.TS_TARGET]:
             self._retarget(self._reference, float(ts[T.TS_P]))
-        dz = self.dead_zone
         return T.tick_trajectory(
             angle_deg,
             self._cfg,
@@ -360,9 +365,6 @@ class ControlLaw:
             self._vbuf,
             self._pair,
             self._st,
-            dz.dzpos_deg,
-            dz.b_u_v,
-            dz.b_l_v,
         )
 
     def _tick(self, angle_deg: float) -> float:

@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg
 from numba import njit
 
-from core.control.kernel import S_COMP, S_REGION, S_UD, S_V
+from core.control.kernel import C_B_L, C_B_U, C_DZPOS, S_COMP, S_REGION, S_UD, S_V
 from core.plant.params import DEG, UnitParams
 
 # inverse-model parameter vector
@@ -338,9 +338,6 @@ def tick_trajectory(
     vbuf: np.ndarray,
     pair: np.ndarray,
     st: np.ndarray,
-    dz: float,
-    b_u: float,
-    b_l: float,
 ) -> float:
     """One tick of the trajectory-tracking law: measured angle in, motor voltage out.
 
@@ -352,6 +349,7 @@ def tick_trajectory(
     n = m - 1
     h = tcfg[T_H]
     r = ts[TS_TARGET]
+    dz, b_u, b_l = law_cfg[C_DZPOS], law_cfg[C_B_U], law_cfg[C_B_L]
     nb = ebuf.shape[0]
     k = int(ts[TS_K])
     ebuf[k % nb] = y_deg - r

@@ -50,19 +50,29 @@ def test_trajectory_filter_is_a_unit_gain_fourth_order_lag():
 
 
 @pytest.mark.parametrize(
-    ("start", "end", "w_rad_s"), [(25.0, 30.0, 150.0), (8.0, 12.0, 150.0), (20.0, 14.0, 80.0)]
+    ("start", "end", "w_rad_s", "per_sample"),
+    [
+        (25.0, 30.0, 150.0, False),
+        (25.0, 30.0, 150.0, True),
+        (8.0, 12.0, 150.0, False),
+        (8.0, 12.0, 150.0, True),
+        (20.0, 14.0, 80.0, True),
+    ],
 )
-def test_the_inverse_drives_a_frictionless_plate_along_the_trajectory(start, end, w_rad_s):
+def test_the_inverse_drives_a_frictionless_plate_along_the_trajectory(
+    start, end, w_rad_s, per_sample
+):
     """Open loop, no noise, no friction: the feed-forward alone moves the simulated plate
     on the planned trajectory (the inverse is the simulator's physics, through the
-    dead-zone too)."""
+    dead-zone too: there only the per-sample inverse keeps within 10 %; the continuous
+    one sampled at the points loses the band's kink between samples, 1.75° worst)."""
     unit = _frictionless()
     inv = InverseModel.from_unit(unit)
-    mp, ua, uv, la, lv = inv.pack()
+    model = inv.pack()
     dz, b_u, b_l = unit.limp_home_deg, unit.b_u_v, unit.b_l_v
     drv = SimulatedThrottle(unit, seed=0, noise=False)
     x = np.array([start, 0.0, 0.0, 0.0])
-    hold_v = feedforward(start, 0, 0, 0, dz, b_u, b_l, mp, ua, uv, la, lv)[0]
+    hold_v = feedforward(start, 0, 0, 0, dz, b_u, b_l, *model)[0]
     for _ in range(800):  # settle at the start on the static voltage
         drv.write(hold_v)
         drv.step()
@@ -72,7 +82,10 @@ def test_the_inverse_drives_a_frictionless_plate_along_the_trajectory(start, end
     clipped = 0
     for _ in range(300):
         x1 = phi @ x + gam * end
-        v = feedforward_step(x[:3].copy(), x1[:3].copy(), 1e-3, dz, b_u, b_l, mp, ua, uv, la, lv)
+        if per_sample:
+            v = feedforward_step(x[:3].copy(), x1[:3].copy(), 1e-3, dz, b_u, b_l, *model)
+        else:
+            v, _ = feedforward(x[0], x[1], x[2], x[3], dz, b_u, b_l, *model)
         clipped += abs(v) > unit.voltage_limit_v  # the law clips it the same way
         drv.write(float(np.clip(v, -unit.voltage_limit_v, unit.voltage_limit_v)))
         drv.step()
@@ -156,7 +169,7 @@ def test_the_hold_engages_below_only_and_releases_bumplessly():
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
 def test_the_tuned_law_passes_at_least_14_of_16_battery_steps(seed):
-    """Measured on seeds 0-4: 15, 15, 14, 14, 15 (the misses are single items of
+    """Measured on seeds 0-4: 15, 15, 15, 15, 14 (the misses are single items of
     below-dead-zone endings, where static friction and noise decide; see issue 3)."""
     unit = nominal_unit()
     dz = DeadZone(unit.b_u_v, unit.b_l_v, unit.limp_home_deg)
