@@ -2,7 +2,8 @@
 
 Frame: the air flows along +x through the bore, the plate's shaft lies along +y, +z is
 up. The plate is modelled in its closed position (its face normal along +x) and turned
-about +y by the throttle angle, so 90° stands it edge-on in the flow (wide open).
+about −y by the throttle angle (its face normal tilts up, towards +z), so 90° stands it
+edge-on in the flow (wide open).
 """
 
 from __future__ import annotations
@@ -80,22 +81,23 @@ def tube_mesh(
 
 
 def plate_wxyz(angle_deg: float) -> np.ndarray:
-    """Quaternion (w, x, y, z) turning the closed plate by ``angle_deg`` about +y.
+    """Quaternion (w, x, y, z) turning the closed plate by ``angle_deg`` about −y.
 
-    Opening lifts the plate's +x face normal towards −z: a rotation by +angle about +y
-    takes x to (cos a, 0, −sin a).
+    Opening lifts the plate's +x face normal towards +z: a rotation by the angle about −y
+    takes x to (cos a, 0, sin a).
     """
     half = 0.5 * math.radians(angle_deg)
-    return np.array([math.cos(half), 0.0, math.sin(half), 0.0])
+    return np.array([math.cos(half), 0.0, -math.sin(half), 0.0])
 
 
 def plate_normal(angle_deg: float) -> np.ndarray:
     """The plate's face normal at ``angle_deg`` (unit vector, the known geometry)."""
     a = math.radians(angle_deg)
-    return np.array([math.cos(a), 0.0, -math.sin(a)])
+    return np.array([math.cos(a), 0.0, math.sin(a)])
 
 
 def rim_point(angle_deg: float, radius_m: float = PLATE_RADIUS_M) -> np.ndarray:
-    """The plate's upper rim point (on +z when closed) at ``angle_deg`` [m]."""
+    """The plate's upper rim point (on +z when closed) at ``angle_deg`` [m]: it swings
+    back, against the flow, as the plate opens."""
     a = math.radians(angle_deg)
-    return radius_m * np.array([math.sin(a), 0.0, math.cos(a)])
+    return radius_m * np.array([-math.sin(a), 0.0, math.cos(a)])

@@ -32,7 +32,8 @@ log = logging.getLogger(__name__)
 POLL_PERIOD_S = 1.0 / 30.0
 PLATE_COLOR = (70, 130, 220)
 GHOST_COLOR = (232, 163, 61)
-BORE_COLOR = (150, 155, 165)
+BORE_COLOR = (160, 168, 180)
+MARKER_REACH_M = 0.016  # the limp-home marker sticks out of the bore by this much
 LIMP_COLOR = (34, 197, 94)
 
 
@@ -69,6 +70,15 @@ class ThrottleScene:
     def __init__(self, server: Any) -> None:
         self.server = server
         scene = server.scene
+        # dark like the dashboard; no share button (it would open a tunnel to the outside)
+        server.gui.configure_theme(
+            dark_mode=True,
+            show_logo=False,
+            show_share_button=False,
+            control_layout="floating",
+            control_width="small",
+            brand_color=(59, 130, 246),
+        )
         bore_v, bore_f = g.tube_mesh(
             g.BORE_RADIUS_M + g.BORE_WALL_M, g.BORE_LENGTH_M, "x", g.BORE_RADIUS_M
         )
@@ -86,16 +96,16 @@ class ThrottleScene:
             plate_v,
             plate_f,
             color=GHOST_COLOR,
-            opacity=0.3,
+            opacity=0.45,
             side="double",
             visible=False,
         )
-        rim = g.rim_point(0.0, g.BORE_RADIUS_M + g.BORE_WALL_M + 0.006)
+        rim = g.rim_point(0.0, g.BORE_RADIUS_M + g.BORE_WALL_M + MARKER_REACH_M)
         self.limp_home = scene.add_line_segments(
             "/throttle/limp_home",
             points=np.array([[[0.0, 0.0, 0.0], rim]], dtype=np.float32),
             colors=LIMP_COLOR,
-            thickness=4.0,
+            thickness=6.0,
             thickness_units="screen",
             visible=False,
         )
@@ -106,7 +116,7 @@ class ThrottleScene:
             "/throttle/title", "no unit", position=(0.0, 0.0, -0.05), anchor="top-center"
         )
         cam = server.initial_camera
-        cam.position = (0.09, -0.11, 0.06)
+        cam.position = (0.06, -0.06, 0.05)  # front, side, above: the face shows at 0…90°
         cam.look_at = (0.0, 0.0, 0.0)
         cam.up = (0.0, 0.0, 1.0)
         self.state = PlateState(None, None, None)
@@ -123,7 +133,9 @@ class ThrottleScene:
                 self.ghost.wxyz = g.plate_wxyz(state.reference_deg)
             self.ghost.visible = state.reference_deg is not None
             if state.limp_home_deg is not None:
-                rim = g.rim_point(state.limp_home_deg, g.BORE_RADIUS_M + g.BORE_WALL_M + 0.006)
+                rim = g.rim_point(
+                    state.limp_home_deg, g.BORE_RADIUS_M + g.BORE_WALL_M + MARKER_REACH_M
+                )
                 self.limp_home.points = np.array([[[0.0, 0.0, 0.0], rim]], dtype=np.float32)
                 self.limp_label.position = tuple(rim)
                 self.limp_label.text = f"limp-home {state.limp_home_deg:.1f}°"

@@ -122,6 +122,10 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     await page.getByTestId("unit-select").selectOption({ label: SERIAL });
     await go("live");
     await until("telemetry", async () => (await page.getByTestId("ws-state").textContent()) === "live", 30000);
+    // The 3D view renders in software here (no GPU) and would take the CPU the real-time loop
+    // needs on this 2-core machine: hidden while stepping, shown for its screenshot.
+    await page.getByTestId("view3d-toggle").click();
+    await page.getByTestId("view3d-hidden").waitFor();
     // The loop is real-time on a shared 2-core machine: when it latches an overrun fault the
     // operator resets it from the banner and goes again (up to three times).
     const closedLoopStep = async (angle, click) => {
@@ -160,16 +164,22 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     });
     await page.waitForTimeout(1200);
     // the viser 3D view, embedded from its own port on the same host
+    await page.getByTestId("view3d-toggle").click();
     const frame = page.getByTestId("view3d");
     await frame.waitFor({ timeout: 15000 });
     const src = await frame.getAttribute("src");
     assert.equal(src, `http://127.0.0.1:${backend.viserPort}/`);
     assert.equal((await fetch(src)).status, 200);
-    await page.waitForTimeout(2500); // the viewer loads its scene over its websocket
+    // the viewer (a WebGL canvas) loads inside the frame and gets its scene over its websocket
+    await page.frameLocator("[data-testid=view3d]").locator("canvas").first().waitFor({ timeout: 30000 });
+    await frame.scrollIntoViewIfNeeded(); // chromium does not paint an off-screen frame's WebGL
+    await page.waitForTimeout(2000);
+    await page.evaluate(() => window.scrollTo(0, 0)); // the full-page shot from the top
     const p99 = await page.getByTestId("lateness-p99").textContent();
     assert.match(p99, /ms/);
     await screenshot("live-step-60deg");
     await page.getByTestId("mode-off").click();
+    await page.getByTestId("view3d-toggle").click(); // hidden again for the jobs that follow
   });
 
   await t.test("operator runs a job and watches its progress reach 100 %", async () => {
@@ -331,7 +341,12 @@ test("tablet: every page is usable at 1024×768 and 768×1024 with touch", async
     await tab.getByTestId("unit-select").selectOption({ label: SERIAL });
     for (const name of pages) {
       await tab.getByTestId(`nav-${name}`).tap();
-      await tab.waitForTimeout(name === "live" ? 2500 : 900);
+      if (name === "live") {
+        await tab.frameLocator("[data-testid=view3d]").locator("canvas").first().waitFor({ timeout: 30000 });
+        await tab.getByTestId("view3d").scrollIntoViewIfNeeded();
+        await tab.waitForTimeout(2000);
+        await tab.evaluate(() => window.scrollTo(0, 0));
+      } else await tab.waitForTimeout(900);
       // nothing wider than the screen: no sideways scrolling of the whole page
       const overflow = await tab.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
       assert.ok(overflow <= 1, `${name} at ${w}×${h} is ${overflow}px wider than the screen`);

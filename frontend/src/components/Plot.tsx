@@ -7,11 +7,14 @@ export function Plot({
   options,
   data,
   height = 260,
+  aspect,
   testId,
 }: {
   options: Omit<Options, "width" | "height">;
   data: AlignedData;
   height?: number;
+  /** height as this fraction of the width (for equal-scale x–y plots) instead of `height` */
+  aspect?: number;
   testId?: string;
 }) {
   const box = useRef<HTMLDivElement>(null);
@@ -21,9 +24,13 @@ export function Plot({
   useEffect(() => {
     const el = box.current;
     if (!el) return;
-    const u = new uPlot({ ...options, width: Math.max(200, el.clientWidth), height } as Options, data, el);
+    const size = () => {
+      const width = Math.max(200, el.clientWidth);
+      return { width, height: aspect ? Math.round(width * aspect) : height };
+    };
+    const u = new uPlot({ ...options, ...size() } as Options, data, el);
     chart.current = u;
-    const ro = new ResizeObserver(() => u.setSize({ width: Math.max(200, el.clientWidth), height }));
+    const ro = new ResizeObserver(() => u.setSize(size()));
     ro.observe(el);
     return () => {
       ro.disconnect();
@@ -31,7 +38,7 @@ export function Plot({
       chart.current = null;
     };
     // eslint-disable-next-line react-hooks/exhaustive-deps
-  }, [optionsKey, height]);
+  }, [optionsKey, height, aspect]);
 
   useEffect(() => {
     chart.current?.setData(data);

@@ -1,6 +1,6 @@
 /** The result plots of identification, design and limit-cycle analysis runs (uPlot). */
 import type { AlignedData, Options } from "uplot";
-import { finitePairs, mergeOnX, nearestLog, nyquistWindow, type Num } from "../lib/xy";
+import { finitePairs, mergeOnX, nearestLog, nyquistWindow, squareWindow, type Num } from "../lib/xy";
 import { Plot } from "./Plot";
 import { XYPlot, type XYSeries } from "./XYPlot";
 
@@ -167,13 +167,13 @@ export function LoopCharts({ loop, side }: { loop: LoopResponse; side: string })
   const win = nyquistWindow(n.x, n.y);
   const circle = Array.from({ length: 73 }, (_, k) => (k * 5 * Math.PI) / 180);
   return (
-    <div data-testid={`loop-${side}`}>
-      <div className="grid2">
-        <Plot options={mag} data={[loop.omega_rad_s, loop.loop_db, loop.sensitivity_db, loop.complementary_db] as AlignedData} height={220} />
-        <Plot options={ph} data={[loop.omega_rad_s, loop.loop_phase_deg] as AlignedData} height={220} />
+    <div className="grid3" data-testid={`loop-${side}`}>
+      <div>
+        <Plot options={mag} data={[loop.omega_rad_s, loop.loop_db, loop.sensitivity_db, loop.complementary_db] as AlignedData} height={230} />
+        <Plot options={ph} data={[loop.omega_rad_s, loop.loop_phase_deg] as AlignedData} height={230} />
       </div>
       <XYPlot
-        title={`Nyquist of L (${side}), ω > 0 and its mirror`}
+        title={`Nyquist of L (${side}); dashed: ω < 0`}
         series={[
           { label: "L(e^{jωh})", x: n.x, y: n.y, stroke: COLORS[0], width: 2 },
           { label: "mirror", x: n.x, y: n.y.map((v) => -v), stroke: COLORS[0], width: 1, dash: [3, 3] },
@@ -184,7 +184,7 @@ export function LoopCharts({ loop, side }: { loop: LoopResponse; side: string })
         yLabel="Im"
         xRange={win.x}
         yRange={win.y}
-        height={300}
+        aspect={0.9}
         testId={`nyquist-${side}`}
       />
     </div>
@@ -206,7 +206,7 @@ export function LimitCycleChart({ report }: { report: LimitCycleReport }) {
   const win = nyquistWindow(g.x, g.y, 6);
   // widen to the part of −1/N(A) near the curve
   const near = minv.filter((v) => v > win.x[0] - 2 && v < win.x[1] + 2);
-  const x0 = Math.min(win.x[0], ...near);
+  const sq = squareWindow([Math.min(win.x[0], ...near), win.x[1]], win.y);
   const cycles = report.predicted.map((c) => {
     const i = nearestLog(w, c.frequency_rad_s);
     return { ...c, re: g.x[i], im: g.y[i] };
@@ -220,17 +220,22 @@ export function LimitCycleChart({ report }: { report: LimitCycleReport }) {
   if (stable.length) series.push({ label: "stable limit cycle", x: stable.map((c) => c.re), y: stable.map((c) => c.im), stroke: COLORS[2], points: true });
   if (unstable.length) series.push({ label: "unstable limit cycle", x: unstable.map((c) => c.re), y: unstable.map((c) => c.im), stroke: COLORS[1], points: true });
   return (
-    <div data-testid="limit-cycle-result">
+    <div className="grid2" data-testid="limit-cycle-result">
       <XYPlot
         title="Nyquist of G with −1/N(A)"
         series={series}
         xLabel="Re"
         yLabel="Im"
-        xRange={[x0, win.x[1]]}
-        yRange={win.y}
-        height={340}
+        xRange={sq.x}
+        yRange={sq.y}
+        aspect={0.9}
         testId="nyquist-limit-cycle"
       />
+      <div>
+      <p className="muted small">
+        A limit cycle is predicted where G crosses −1/N(A): its frequency is read on G, its amplitude on
+        −1/N(A). It is stable when growing amplitude moves −1/N(A) out of the region G encircles.
+      </p>
       <table className="table compact" data-testid="predicted-cycles">
         <thead>
           <tr><th>predicted cycle</th><th>amplitude [°]</th><th>frequency [rad/s]</th><th>[Hz]</th><th>stable</th></tr>
@@ -250,6 +255,7 @@ export function LimitCycleChart({ report }: { report: LimitCycleReport }) {
           )}
         </tbody>
       </table>
+      </div>
     </div>
   );
 }

@@ -10,9 +10,16 @@ export function viewerUrl(loc: { protocol: string; hostname: string }, port: num
   return `${loc.protocol === "https:" ? "https" : "http"}://${host}:${port}/`;
 }
 
+const SHOWN_KEY = "throttlelab.view3d";
+
 /** The backend's viser 3D view of the throttle body, showing `unitId`, in an iframe. */
 export function View3D({ unitId }: { unitId: number }) {
   const [info, setInfo] = useState<View3DInfo | null>(null);
+  const [shown, setShown] = useState(() => localStorage.getItem(SHOWN_KEY) !== "off");
+  const toggle = () => {
+    localStorage.setItem(SHOWN_KEY, shown ? "off" : "on");
+    setShown(!shown);
+  };
   const [error, setError] = useState<string | null>(null);
   useEffect(() => {
     let stale = false;
@@ -29,14 +36,25 @@ export function View3D({ unitId }: { unitId: number }) {
       title="3D view"
       right={
         src ? (
-          <a href={src} target="_blank" rel="noreferrer" className="small" data-testid="view3d-open">
-            open in its own window
-          </a>
+          <span className="row tight">
+            <a href={src} target="_blank" rel="noreferrer" className="small" data-testid="view3d-open">
+              own window
+            </a>
+            <button className="ghost" onClick={toggle} data-testid="view3d-toggle">
+              {shown ? "Hide" : "Show"}
+            </button>
+          </span>
         ) : null
       }
     >
       <ErrorNote error={error} />
-      {src ? (
+      {src && !shown && (
+        <p className="muted small" data-testid="view3d-hidden">
+          Hidden. The view redraws continuously: on a station without a graphics card it costs the CPU the
+          real-time loop needs.
+        </p>
+      )}
+      {src && shown ? (
         <>
           <iframe className="view3d" src={src} title="3D view of the throttle body" data-testid="view3d" />
           <p className="muted small">
@@ -45,7 +63,7 @@ export function View3D({ unitId }: { unitId: number }) {
           </p>
         </>
       ) : (
-        info && (
+        info && !src && (
           <p className="muted" data-testid="view3d-off">
             The 3D view is off on this server: {info.reason ?? "not running"}.
           </p>

@@ -37,8 +37,8 @@ const markers: uPlot.Series.PathBuilder = (u, seriesIdx) => {
   for (let i = 0; i < d[0].length; i++) {
     const px = u.valToPos(d[0][i], s.facets![0].scale, true);
     const py = u.valToPos(d[1][i], s.facets![1].scale, true);
-    path.moveTo(px + 4, py);
-    path.arc(px, py, 4, 0, 2 * Math.PI);
+    path.moveTo(px + 6, py);
+    path.arc(px, py, 6, 0, 2 * Math.PI);
   }
   const clip = new Path2D();
   clip.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
@@ -54,6 +54,7 @@ export function XYPlot({
   xRange,
   yRange,
   height = 280,
+  aspect,
   testId,
 }: {
   title: string;
@@ -63,6 +64,8 @@ export function XYPlot({
   xRange?: [number, number];
   yRange?: [number, number];
   height?: number;
+  /** height as a fraction of the width (see Plot) */
+  aspect?: number;
   testId?: string;
 }) {
   const axis = { stroke: "#9aa4b2", grid: { stroke: "#2a3140" } };
@@ -96,5 +99,5 @@ export function XYPlot({
     cursor: { show: false },
   };
   const data = [null, ...series.map((s) => [s.x, s.y])] as unknown as AlignedData;
-  return <Plot options={options} data={data} height={height} testId={testId} />;
+  return <Plot options={options} data={data} height={height} aspect={aspect} testId={testId} />;
 }

@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { finitePairs, mergeOnX, nearestLog, nyquistWindow } from "./xy";
+import { finitePairs, mergeOnX, nearestLog, nyquistWindow, squareWindow } from "./xy";
 
 describe("mergeOnX", () => {
   it("puts the points on the curve's grid, in order, with nulls elsewhere", () => {
@@ -35,5 +35,14 @@ describe("nearestLog", () => {
   it("finds the nearest grid point in log distance", () => {
     expect(nearestLog([1, 10, 100], 4)).toBe(1); // log10(4)=0.6 is nearer 1 than 0
     expect(nearestLog([1, 10, 100], 2)).toBe(0);
+  });
+});
+
+describe("squareWindow", () => {
+  it("gives x and y the same extent, so circles stay round", () => {
+    const w = squareWindow([-4, 1], [-1, 1]);
+    expect(w.x[1] - w.x[0]).toBeCloseTo(w.y[1] - w.y[0]);
+    expect(w.x[0]).toBeLessThan(-4);
+    expect(w.y[0]).toBeCloseTo(-2.625);
   });
 });

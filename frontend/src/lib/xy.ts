@@ -54,8 +54,15 @@ export function nyquistWindow(re: number[], im: number[], reach = 4): { x: [numb
     x0 = Math.min(x0, re[i]); x1 = Math.max(x1, re[i]);
     y0 = Math.min(y0, im[i]); y1 = Math.max(y1, im[i]);
   }
-  const pad = 0.05 * Math.max(x1 - x0, y1 - y0);
-  return { x: [x0 - pad, x1 + pad], y: [y0 - pad, y1 + pad] };
+  return squareWindow([x0, x1], [y0, y1]);
+}
+
+/** Equal extents in x and y (the smaller one grown about its centre), 5 % margin. */
+export function squareWindow(x: [number, number], y: [number, number]): { x: [number, number]; y: [number, number] } {
+  const half = 0.525 * Math.max(x[1] - x[0], y[1] - y[0]);
+  const cx = (x[0] + x[1]) / 2;
+  const cy = (y[0] + y[1]) / 2;
+  return { x: [cx - half, cx + half], y: [cy - half, cy + half] };
 }
 
 /** The value of a curve (x ascending) nearest to x on a log axis, with its index. */

@@ -145,7 +145,7 @@ function DesignResult({ run }: { run: Run }) {
             <div className="grid2">
               <div>
                 <KeyValues data={figures} />
-                <KeyValues data={weights[side]?.weights} />
+                <Weights w={weights[side]?.weights} />
               </div>
               <div>
                 <Poles title="closed-loop poles" poles={closed_loop_poles} />
@@ -160,13 +160,44 @@ function DesignResult({ run }: { run: Run }) {
   );
 }
 
+/** A matrix as diag(…) when it is diagonal, else its rows. */
+function matrix(m: unknown): string {
+  if (!Array.isArray(m)) return typeof m === "number" ? Number(m.toPrecision(4)).toString() : JSON.stringify(m);
+  if (!Array.isArray(m[0])) return `[${(m as number[]).map((v) => Number(v.toPrecision(4))).join(", ")}]`;
+  const rows = m as number[][];
+  const diagonal = rows.every((r, i) => r.every((v, j) => i === j || v === 0));
+  if (diagonal) return `diag(${rows.map((r, i) => Number(r[i].toPrecision(4))).join(", ")})`;
+  return rows.map((r) => `[${r.map((v) => Number(v.toPrecision(4))).join(", ")}]`).join(" ");
+}
+
+function Weights({ w }: { w?: Record<string, Record<string, unknown>> }) {
+  if (!w) return null;
+  const rows: [string, unknown][] = [
+    ["Q1 (state)", w.controller?.Q1],
+    ["Q2 (input)", w.controller?.Q2],
+    ["α · q (controller)", `${w.controller?.alpha} · ${matrix(w.controller?.q)}`],
+    ["R1 (process noise)", w.observer?.R1],
+    ["R2 (measurement)", w.observer?.R2],
+    ["α · q (observer)", `${w.observer?.alpha} · ${matrix(w.observer?.q)}`],
+  ];
+  return (
+    <table className="kv small" data-testid="weights">
+      <tbody>
+        {rows.map(([k, v]) => (
+          <tr key={k}><th>{k}</th><td className="mono">{typeof v === "string" ? v : matrix(v)}</td></tr>
+        ))}
+      </tbody>
+    </table>
+  );
+}
+
 function Poles({ title, poles }: { title: string; poles?: [number, number][] }) {
   if (!poles?.length) return null;
   return (
     <table className="kv small">
       <tbody>
         <tr><th>{title}</th><td>{poles.map(([re, im]) => `${re.toFixed(4)}${im ? `${im < 0 ? "−" : "+"}${Math.abs(im).toFixed(4)}j` : ""}`).join(", ")}</td></tr>
-        <tr><th>|z| max</th><td>{Math.max(...poles.map(([re, im]) => Math.hypot(re, im))).toFixed(4)}</td></tr>
+        <tr><th>{title.replace(" poles", "")} |z| max</th><td>{Math.max(...poles.map(([re, im]) => Math.hypot(re, im))).toFixed(4)}</td></tr>
       </tbody>
     </table>
   );

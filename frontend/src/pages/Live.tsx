@@ -185,9 +185,9 @@ export function LivePage({ unit }: { unit: Unit | null }) {
       </Card>
       <div className="grid2">
         <Controls unitId={unit.id} status={status} onStatus={setStatus} />
-        <Health status={status} error={statusError} />
+        <View3D unitId={unit.id} />
       </div>
-      <View3D unitId={unit.id} />
+      <Health status={status} error={statusError} />
     </div>
   );
 }

@@ -67,10 +67,13 @@ def test_plate_follows_the_measured_angle_and_ghost_the_reference(view):
         state = v.feed.poll_once()
         assert state is not None and state.angle_deg == pytest.approx(angle)
         # the server-side scene node: the closed plate's face normal (+x) turned by its
-        # quaternion is the geometric normal at the angle (cos θ, 0, −sin θ)
+        # quaternion is the geometric normal at the angle, tilted up about the shaft (y):
+        # (cos θ, 0, sin θ), so 90° (wide open) stands the plate edge-on in the x flow
         normal = _rotate(v.scene.plate.wxyz, np.array([1.0, 0.0, 0.0]))
         a = math.radians(angle)
-        np.testing.assert_allclose(normal, [math.cos(a), 0.0, -math.sin(a)], atol=1e-9)
+        np.testing.assert_allclose(normal, [math.cos(a), 0.0, math.sin(a)], atol=1e-9)
+        shaft = _rotate(v.scene.plate.wxyz, np.array([0.0, 1.0, 0.0]))
+        np.testing.assert_allclose(shaft, [0.0, 1.0, 0.0], atol=1e-9)  # turns about it
         assert v.scene.plate.visible
         assert v.scene.ghost.visible == (ref is not None)
         if ref is not None:
