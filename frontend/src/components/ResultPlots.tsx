@@ -176,7 +176,7 @@ export function LoopCharts({ loop, side }: { loop: LoopResponse; side: string })
         title={`Nyquist of L (${side}); dashed: ω < 0`}
         series={[
           { label: "L(e^{jωh})", x: n.x, y: n.y, stroke: COLORS[0], width: 2 },
-          { label: "mirror", x: n.x, y: n.y.map((v) => -v), stroke: COLORS[0], width: 1, dash: [3, 3] },
+          { label: "ω < 0", x: n.x, y: n.y.map((v) => -v), stroke: COLORS[0], width: 1, dash: [3, 3] },
           { label: "unit circle about −1", x: circle.map((a) => -1 + Math.cos(a)), y: circle.map((a) => Math.sin(a)), stroke: "#4b5563", width: 1, dash: [2, 4] },
           { label: "−1", x: [-1], y: [0], stroke: COLORS[3], points: true },
         ]}
