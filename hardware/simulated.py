@@ -137,6 +137,9 @@ class SimulatedThrottle(ThrottleDriver):
         v = float(voltage_v)
         if v != v:  # NaN
             raise ValueError("voltage_v is NaN")
+        res = self.unit.command_resolution_v
+        if abs(v) < 1e6:  # the driver's resolution (an infinite command is just limited)
+            v = round(v / res) * res
         self._command_v = v
         return self._limited(v)
 

@@ -125,6 +125,9 @@ class UnitParams:
     adc_bits: int = 12
     noise_amplitude_deg: float = 0.05
     sensor_delay_s: float = 0.0003
+    # the motor driver's command resolution (the bench box's PWM reference, 1 mV: what
+    # the CAN command frame carries too, so a unit behaves the same over either path)
+    command_resolution_v: float = 0.001
 
     def __post_init__(self) -> None:
         checks = {
@@ -134,6 +137,7 @@ class UnitParams:
             "torque_constant_nm_per_a": self.torque_constant_nm_per_a,
             "current_limit_a": self.current_limit_a,
             "voltage_limit_v": self.voltage_limit_v,
+            "command_resolution_v": self.command_resolution_v,
         }
         for name, value in checks.items():
             if not value > 0:

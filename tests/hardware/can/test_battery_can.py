@@ -1,13 +1,12 @@
 """The SPEC §3 battery over the CAN path (bench box on the virtual bus) against the direct driver.
 
-The wire carries the motor command at the DBC's ``MotorVoltage`` resolution and the sensors
-as raw ADC counts (which the simulated unit quantises anyway), one conversion per period,
-with no extra period of delay by design. So the CAN run must be the direct run seen the same
-way (command rounded to that resolution, one conversion per period): the same items pass per
-step, the same samples, and a step response that shows up in the same sample. The plain
-direct run differs (its extra ``read()`` at the battery's start draws one more noise sample,
-and its command is not rounded), which the friction's stick-slip turns into different
-figures near the limits; the tables of all three are printed (``pytest -s``).
+The wire carries the motor command at the DBC's ``MotorVoltage`` resolution, which is the
+simulated unit's own command resolution (``UnitParams.command_resolution_v``, the bench
+box's PWM reference), and the sensors as raw ADC counts (which the simulated unit
+quantises anyway), one conversion per period, with no extra period of delay by design. So
+the CAN run must be the direct run: the same items pass per step, the same samples, the
+same commands, and a step response that shows up in the same sample. Both tables are
+printed (``pytest -s``), for the thesis controller and the tuned one.
 """
 
 from __future__ import annotations
@@ -27,7 +26,6 @@ from hardware.can.virtual import SimulatedCanThrottle
 from hardware.simulated import SimulatedThrottle
 
 UNIT = resolve_unit("nominal")
-CONTROLLER = "thesis"
 SEED = 0
 
 
@@ -39,50 +37,22 @@ def _wire_resolution() -> tuple[float, float]:
     return float(signal.scale), float(signal.offset)
 
 
-class WireRoundedThrottle:
-    """The direct simulated driver seen as the bench box sees it.
-
-    One ADC conversion per period (the box converts once per period and sends it; the
-    driver's ``read()`` returns the last status, however often it is called, while
-    :class:`SimulatedThrottle` converts, and draws noise, on every ``read()``), and the
-    command rounded as the command frame carries it.
-    """
-
-    def __init__(self, inner: SimulatedThrottle) -> None:
-        self.inner = inner
-        self.scale_v, self.offset_v = _wire_resolution()
-        self._sample: Any = None
-
-    def read(self) -> Any:
-        if self._sample is None:
-            self._sample = self.inner.read()
-        return self._sample
-
-    def write(self, voltage_v: float) -> float:
-        raw = round((voltage_v - self.offset_v) / self.scale_v)
-        return self.inner.write(raw * self.scale_v + self.offset_v)
-
-    def step(self) -> None:
-        self.inner.step()
-        self._sample = None
-
-
-def _battery(driver: Any) -> BatteryResult:
+def _battery(driver: Any, controller: str) -> BatteryResult:
     dz = DeadZone(UNIT.b_u_v, UNIT.b_l_v, UNIT.limp_home_deg)
-    law = make_law(CONTROLLER, UNIT, dz, temperature_c=20.0)
+    law = make_law(controller, UNIT, dz, temperature_c=20.0)
     return run_battery(driver, law)
 
 
-@pytest.fixture(scope="module")
-def runs() -> dict[str, BatteryResult]:
+@pytest.fixture(scope="module", params=["thesis", "tuned"])
+def runs(request: pytest.FixtureRequest) -> tuple[str, dict[str, BatteryResult]]:
+    controller = request.param
     can_driver = SimulatedCanThrottle(UNIT, seed=SEED)
     try:
-        over_can = _battery(can_driver)
+        over_can = _battery(can_driver, controller)
     finally:
         can_driver.close()
-    return {
-        "direct": _battery(SimulatedThrottle(UNIT, seed=SEED)),
-        "direct, wire-rounded": _battery(WireRoundedThrottle(SimulatedThrottle(UNIT, seed=SEED))),
+    return controller, {
+        "direct": _battery(SimulatedThrottle(UNIT, seed=SEED), controller),
         "can": over_can,
     }
 
@@ -126,34 +96,27 @@ def _table(name: str, result: BatteryResult) -> str:
     return head + "\n".join(rows)
 
 
-@pytest.mark.slow  # three full batteries: ~45 s on the loaded 2-core machine
+@pytest.mark.slow  # two full batteries per controller: ~40 s on the loaded 2-core machine
 def test_the_can_path_passes_the_same_items_as_the_direct_driver(
-    runs: dict[str, BatteryResult],
+    runs: tuple[str, dict[str, BatteryResult]],
 ) -> None:
-    for name, result in runs.items():
-        print("\n" + _table(name, result))
-    reference, over_can = runs["direct, wire-rounded"], runs["can"]
-    assert _verdicts(over_can) == _verdicts(reference)
-    for ref, can in zip(reference.steps, over_can.steps, strict=True):
+    controller, results = runs
+    for name, result in results.items():
+        print(f"\n{controller}, " + _table(name, result))
+    direct, over_can = results["direct"], results["can"]
+    assert _verdicts(over_can) == _verdicts(direct)
+    assert over_can.passed == direct.passed
+    if controller == "tuned":
+        assert direct.passed >= 14  # items pass, so the comparison means something
+    scale_v, _ = _wire_resolution()
+    assert scale_v == UNIT.command_resolution_v
+    for ref, can in zip(direct.steps, over_can.steps, strict=True):
         assert _lag_samples(ref.angle_deg, can.angle_deg) == 0  # no extra delay
         np.testing.assert_array_equal(can.angle_deg, ref.angle_deg)
         # the same command (the driver reports round(v, 3), the box applies counts × scale)
         np.testing.assert_allclose(can.voltage_v, ref.voltage_v, rtol=0, atol=1e-12)
-        delay = (can.metrics.delay_ms, ref.metrics.delay_ms)
-        assert delay[0] == delay[1], (can.from_deg, can.to_deg, delay)
-    # the plain direct run: a different noise realisation and unrounded commands
-    raw = runs["direct"]
-    flips = [
-        (a[1], a[2], item)
-        for a, b in zip(_verdicts(raw), _verdicts(over_can), strict=True)
-        for item in ITEMS
-        if a[3][item] != b[3][item]
-    ]
-    print(f"\nitems that differ between the unrounded direct run and the CAN run: {flips}")
-    scale_v, _ = _wire_resolution()
-    for a, b in zip(raw.steps, over_can.steps, strict=True):
-        assert np.max(np.abs(a.voltage_v - b.voltage_v)) > 0  # not the same run by accident
-        assert np.max(np.abs(b.voltage_v - np.round(b.voltage_v / scale_v) * scale_v)) < 1e-9
+        assert np.max(np.abs(can.voltage_v - np.round(can.voltage_v / scale_v) * scale_v)) < 1e-9
+        assert can.metrics.delay_ms == ref.metrics.delay_ms, (can.from_deg, can.to_deg)
 
 
 def _first_response_sample(driver: Any, step_at: int, n: int, hold_v: float, step_v: float) -> int:
