@@ -6,10 +6,14 @@ Dead-zone estimates (``dead_zone``):
   temperature and its true limp-home position (what ``throttlelab battery`` uses);
 * ``calibration`` — the start-up calibration (``app.calibration_runner.calibrate``,
   the "controller" method) played on the same simulated unit before the battery. If
-  the calibration module is missing or its analysis fails, the pair falls back to the
-  truth and says so in ``dead_zone_source`` and ``calibration_error``.
+  its analysis fails, the pair falls back to the truth and says so in
+  ``dead_zone_source`` and ``calibration_error``;
+* ``adapted`` — what a unit on the line goes through: start-up calibration, then
+  ``ADAPT_S`` of Kalman adaptation (eq. 9.16) in the closed loop with a square wave
+  through the dead-zone, starting from the calibration (or, if it failed, from the
+  data-sheet values), all on the same simulated unit; the battery then runs on a fresh
+  law with the adapted estimates (what an approved parameter set holds).
 
-No online adaptation runs: ``core.estimation`` has not landed (``"adaptation": "none"``).
 The result is a plain dict (JSON-ready, cheap to pickle back from a worker).
 """
 
@@ -20,13 +24,17 @@ from dataclasses import dataclass
 from typing import Any
 
 from core.battery import run_battery
+from core.calibration.estimates import DATASHEET
 from core.control import DeadZone
 from core.control.factory import make_law
 from core.metrics import ITEMS
 from core.plant import UnitParams, draw_unit
 from hardware.simulated import SimulatedThrottle
 
-DEAD_ZONE_SOURCES = ("truth", "calibration")
+DEAD_ZONE_SOURCES = ("truth", "calibration", "adapted")
+#: seconds of online adaptation per pair (the thesis' observer took 15–20 s; issue 5's
+#: target is 10 s from poor values)
+ADAPT_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -59,6 +67,20 @@ def _calibrated(driver: SimulatedThrottle) -> tuple[DeadZone | None, str | None]
     return DeadZone(est.b_u_v, est.b_l_v, est.limp_home_deg), None
 
 
+def _adapted(
+    driver: SimulatedThrottle, unit: UnitParams, task: PairTask, start: DeadZone
+) -> DeadZone:
+    from app.commands.adapt import make_estimator, square_wave_loop
+
+    est = make_estimator("kalman", start, unit, task.temperature_c, "9.16")
+    law = make_law(task.controller, unit, start, temperature_c=task.temperature_c)
+    law.estimator = est
+    law.reset(driver.read().sensor1_deg)
+    for _ in square_wave_loop(driver, law, round(ADAPT_S * 1000)):
+        pass
+    return est.estimate
+
+
 def run_pair(task: PairTask) -> dict[str, Any]:
     """Run one pair and return its result record."""
     t0 = time.perf_counter()
@@ -66,10 +88,19 @@ def run_pair(task: PairTask) -> dict[str, Any]:
     driver = SimulatedThrottle(unit, seed=task.noise_seed, temperature_c=task.temperature_c)
     source, error = "truth", None
     dz = truth_dead_zone(unit, task.temperature_c)
-    if task.dead_zone == "calibration":
+    adaptation = "none"
+    found: DeadZone | None = None
+    if task.dead_zone in ("calibration", "adapted"):
         found, error = _calibrated(driver)
         if found is not None:
             dz, source = found, "calibration"
+    if task.dead_zone == "adapted":
+        if found is None:
+            ds = DATASHEET
+            dz, source = DeadZone(ds.b_u_v, ds.b_l_v, ds.limp_home_deg), "datasheet"
+        dz = _adapted(driver, unit, task, dz)
+        source += "+adaptation"
+        adaptation = f"kalman 9.16, {ADAPT_S:g} s"
     law = make_law(task.controller, unit, dz, temperature_c=task.temperature_c)
     result = run_battery(driver, law)
     steps = []
@@ -99,7 +130,7 @@ def run_pair(task: PairTask) -> dict[str, Any]:
         "controller": task.controller,
         "dead_zone_source": source,
         "calibration_error": error,
-        "adaptation": "none",
+        "adaptation": adaptation,
         "dead_zone": {"b_u_v": dz.b_u_v, "b_l_v": dz.b_l_v, "dzpos_deg": dz.dzpos_deg},
         "true_limp_home_deg": unit.limp_home_deg,
         "passed_steps": result.passed,

@@ -79,8 +79,11 @@ def summarise(records: list[dict[str, Any]], *, worst_n: int = 5) -> dict[str, A
         at = [r for r in records if r["temperature_c"] == temp]
         by_temperature[f"{temp:g}"] = sum(1 for r in at if r["passed"]) / len(at)
     sources: dict[str, int] = {}
+    adaptation: dict[str, int] = {}
     for r in records:
         sources[r["dead_zone_source"]] = sources.get(r["dead_zone_source"], 0) + 1
+        kind = r.get("adaptation", "none")
+        adaptation[kind] = adaptation.get(kind, 0) + 1
     return {
         "pairs": pairs,
         "passed": passed,
@@ -91,5 +94,5 @@ def summarise(records: list[dict[str, Any]], *, worst_n: int = 5) -> dict[str, A
         "by_temperature": by_temperature,
         "worst": worst,
         "dead_zone_source": sources,
-        "adaptation": "none",
+        "adaptation": adaptation,
     }

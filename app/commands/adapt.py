@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -119,6 +120,20 @@ def _last_outside(flags: np.ndarray) -> float | None:
     return 0.0 if bad.size == 0 else float((bad[-1] + 1) * 1e-3)
 
 
+def square_wave_loop(
+    driver: Any, law: Any, n: int, low_deg: float = 14.0, high_deg: float = 21.0
+) -> Iterator[int]:
+    """Drive ``law`` on ``driver`` for ``n`` samples with a 1 Hz square wave between
+    ``low_deg`` and ``high_deg`` (through the dead-zone, so both edges and the position
+    are seen); yields each sample's index after its step."""
+    for k in range(n):
+        r = low_deg if (k // 500) % 2 == 0 else high_deg
+        v = law.update(driver.read().sensor1_deg, r)
+        driver.write(v)
+        driver.step()
+        yield k
+
+
 def run_adaptation(
     unit: UnitParams,
     estimator: str = "kalman",
@@ -147,11 +162,7 @@ def run_adaptation(
     ok_edges = np.zeros(n, dtype=bool)
     ok_all = np.zeros(n, dtype=bool)
     history: list[dict[str, float]] = []
-    for k in range(n):
-        r = low_deg if (k // 500) % 2 == 0 else high_deg
-        v = law.update(driver.read().sensor1_deg, r)
-        driver.write(v)
-        driver.step()
+    for k in square_wave_loop(driver, law, n, low_deg, high_deg):
         bu, bl, dz = est.b_u, est.b_l, est.dzpos
         e = abs(bu / truth.b_u_v - 1) <= EDGE_TOL and abs(bl / truth.b_l_v - 1) <= EDGE_TOL
         ok_edges[k] = e

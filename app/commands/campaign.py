@@ -7,6 +7,7 @@ import json
 import re
 from pathlib import Path
 
+from app.campaign.pair import DEAD_ZONE_SOURCES
 from core.control.factory import CONTROLLERS
 
 
@@ -95,9 +96,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", default="tuned", help=f"one of {', '.join(CONTROLLERS)}")
     p.add_argument(
         "--dead-zone",
-        default="truth",
-        choices=("truth", "calibration"),
-        help="dead-zone estimates: the unit's truth, or start-up calibration first",
+        default="adapted",
+        choices=DEAD_ZONE_SOURCES,
+        help="dead-zone estimates: start-up calibration then 10 s of online adaptation "
+        "(adapted, the default: what a unit on the line goes through), the calibration "
+        "alone, or the unit's truth",
     )
     p.add_argument("--out", default=None, help="write the per-pair results (JSON) here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")

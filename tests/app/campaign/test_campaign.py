@@ -43,3 +43,24 @@ def test_process_pool_and_local_cluster_agree() -> None:
         assert rec["dead_zone_source"] == "truth"
     assert pool.summary["pairs"] == 2
     assert 0 <= pool.summary["pass_rate"] <= 1
+
+
+@pytest.mark.slow
+def test_an_adapted_pair_calibrates_adapts_and_lands_near_the_truth() -> None:
+    """The line's sequence on one spread unit at 120 °C: calibration (or the data sheet
+    when it fails), 10 s of Kalman adaptation, then the battery on the adapted values."""
+    from app.campaign.pair import PairTask, run_pair
+    from core.plant import draw_unit
+
+    task = PairTask(unit_seed=0, unit_index=1, temperature_c=120.0, noise_seed=5,
+                    dead_zone="adapted")  # fmt: skip
+    rec = run_pair(task)
+    assert rec["dead_zone_source"].endswith("+adaptation")
+    assert rec["adaptation"].startswith("kalman")
+    truth = truth_dead_zone(draw_unit(0, 1), 120.0)
+    got = rec["dead_zone"]
+    # the data sheet is 10-40 % off for a spread unit at 120 °C; adaptation closes it
+    assert got["b_u_v"] == pytest.approx(truth.b_u_v, rel=0.05)
+    assert got["b_l_v"] == pytest.approx(truth.b_l_v, rel=0.05)
+    assert got["dzpos_deg"] == pytest.approx(truth.dzpos_deg, abs=0.2)
+    assert rec["total_steps"] == 16
