@@ -4,16 +4,18 @@
 compensation softened over 3 samples and the overlapping-spring fix — its best result
 (Table 8).
 
-``tuned``: LQG designed on the unit's own linearisation 2.5° either side of limp-home
-(physical state basis [θ, ω, i], the same in both regions, so one observer state is
-shared and only the matrices switch: bumpless by construction), with reference
-feed-forward through the model's steady state, feedback of the observer's
-input-disturbance estimate (which is the integral action that breaks friction),
-clamping anti-windup and soft compensation over ±0.6° (the overlap band: inside it the
-compensation follows the springs' falling torque instead of jumping). On the nominal
-unit it passes 10 to 12 of the 16 battery steps depending on the noise seed: every
-"above" step, three of the four "below" ones, and one to three of the six steps through
-the dead-zone (see issue 3's notes).
+``tuned``: two-degree-of-freedom tracking (:mod:`core.control.trajectory`). Each
+reference step becomes a critically damped 4th-order trajectory (300 rad/s up to 3°,
+slower as 1/√|Δ| beyond); the unit's inverse along it (motor, inertia, damping, the
+spring maps with the dead-zone estimates, kinetic friction) is the feed-forward, and
+the LQG, designed on the unit's own linearisation 2.5° either side of limp-home
+(physical basis [θ, ω, i], one shared observer whose matrices switch with the
+trajectory's side), regulates only the deviation from the trajectory, with clamping
+anti-windup and feedback of its input-disturbance estimate. Below the dead-zone a
+settled plate's mean voltage is held. On the nominal unit it passes 14 or 15 of the 16
+battery steps depending on the noise seed (seeds 0-4: 14, 15, 14, 14, 15); the misses
+are single items, mostly endings below the dead-zone where static friction and the
+sensor noise decide (see issue 3's notes).
 """
 
 from __future__ import annotations
@@ -46,10 +48,12 @@ def thesis_law(dead_zone: DeadZone, **config: object) -> ControlLaw:
 # weights per region on the physical states [θ (rad), ω (rad/s), i (A), ∫e (deg·s)] and
 # the observer's [θ, ω, i, disturbance (V)] process noise; measurement noise 3e-4 deg²
 # (σ ≈ 0.017°). Below the dead-zone the friction is 7 times larger: its velocity weight
-# and its disturbance observer are stronger there.
+# is stronger there. A slower observer (noise 1e-3 or 3e-3) or weaker position weights
+# made the battery worse (49 and 44 of 64 steps on seeds 0-3 against 57): the observer's
+# noise-driven voltage ripple also keeps the plate from sticking off target.
 TUNED_WEIGHTS = {
-    "above": {"theta": 4.0, "omega": 2e-4, "integral": 0.01, "disturbance": 1.0},
-    "below": {"theta": 4.0, "omega": 4e-4, "integral": 0.01, "disturbance": 1.0},
+    "above": {"theta": 4.0, "omega": 2e-4, "integral": 0.01, "disturbance": 1.0, "noise": 3e-4},
+    "below": {"theta": 4.0, "omega": 4e-4, "integral": 0.01, "disturbance": 1.0, "noise": 3e-4},
 }
 
 
@@ -64,7 +68,7 @@ def _tuned_weights(region: str) -> LqgWeights:
     )
     obs = ObserverWeights.make(
         R1=[0.0, 0.0, 0.0, w["disturbance"]],
-        R2=3e-4,
+        R2=w["noise"],
         R12=[0.0, 0.0, 0.0, 0.0],
         q=[0.0, 0.0, 0.0, 1.0],
         alpha=0.0,
