@@ -8,8 +8,10 @@ counts every sample of the sequence; the dead-zone part is also given on its own
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
+
+import numpy as np
 
 from core.calibration import (
     CLOSED_LOOP,
@@ -101,33 +103,31 @@ def calibrate(
     return_samples: int = 130,
     scaling: SensorScaling | None = None,
 ) -> CalibrationRun:
-    """Scaling (unless ``scaling`` is given), then ``method`` on ``sides``."""
+    """Scaling (unless ``scaling`` is given), then ``method`` on ``sides``.
+
+    The step methods scale first and let the springs return the plate for
+    ``return_samples``; the controller method sweeps first (from limp-home, no return
+    needed) and scales after, re-reading its record with the measured scaling.
+    """
     if method not in METHODS:
         raise ValueError(f"method={method!r}: use one of {', '.join(METHODS)}")
     plan = scaling_plan or ScalingPlan()
     empty = TraceRecorder().trace()
+    results: list[SideResult]
+    if method == "controller":
+        return _controller(driver, sides, start, plan, scaling)
     if scaling is None:
         sc_trace = play(driver, plan.experiment())
         scaling = analyse_scaling(sc_trace, plan)
     else:
         sc_trace = empty
     _rest(driver, return_samples)
-    results: list[SideResult]
-    if method == "controller":
-        sweep = SweepExperiment(SweepPlan(), start, sides, limp_home_deg=scaling.limp_home_deg)
-        trace = play(driver, sweep, scaling)
-        results = analyse_sweep(trace, sweep)
-        th0 = sweep.limp_home_deg
-    else:
-        step_plan = OPEN_LOOP if method == "open-loop" else CLOSED_LOOP
-        segs = step_plan.segments(start, sides)
-        exp = StepExperiment(segs, limp_home_deg=scaling.limp_home_deg)
-        trace = play(driver, exp, scaling)
-        assert exp.limp_home_deg is not None
-        results = analyse_steps(step_values(trace, segs, exp.limp_home_deg), exp.limp_home_deg)
-        th0 = exp.limp_home_deg
-    if th0 is None:
-        raise CalibrationError("the dead-zone experiment never ran")
+    step_plan = OPEN_LOOP if method == "open-loop" else CLOSED_LOOP
+    segs = step_plan.segments(start, sides)
+    exp = StepExperiment(segs, limp_home_deg=scaling.limp_home_deg)
+    trace = play(driver, exp, scaling)
+    assert exp.limp_home_deg is not None
+    results = analyse_steps(step_values(trace, segs, exp.limp_home_deg), exp.limp_home_deg)
     est = start
     for r in results:
         if not r.K > 0 or (r.b_v > 0) != (r.side == "upper"):
@@ -140,3 +140,35 @@ def calibrate(
     return CalibrationRun(
         method, sides, scaling, est, tuple(results), sc_trace, return_samples, trace
     )
+
+
+def _controller(
+    driver: LockstepDriver,
+    sides: tuple[str, ...],
+    start: DeadZoneEstimate,
+    plan: ScalingPlan,
+    scaling: SensorScaling | None,
+) -> CalibrationRun:
+    """The controller method: sweep from limp-home, then the stops (unless ``scaling``)."""
+    sweep = SweepExperiment(SweepPlan(), start, sides)
+    trace = play(driver, sweep)
+    if scaling is None:
+        end_plan = replace(plan, rest_samples=1)
+        sc_trace = play(driver, end_plan.experiment())
+        scaling = analyse_scaling(sc_trace, end_plan)
+    else:
+        sc_trace = TraceRecorder().trace()
+    rest = max(1, sweep.plan.rest_samples)
+    scaling = replace(scaling, limp_home_v=float(trace.sensor1_v[:rest].mean()))
+    results, th0 = analyse_sweep(trace, sweep, scaling)
+    angle = np.asarray(scaling.angle_deg(trace.sensor1_v), dtype=float)
+    trace = replace(trace, angle_deg=angle)
+    est = start
+    for r in results:
+        if (r.b_v > 0) != (r.side == "upper"):
+            raise CalibrationError(
+                f"the controller method gave an implausible {r.side} edge b={r.b_v:.4g} V"
+            )
+        est = est.with_side(r.side, r.K, r.b_v)
+    est = replace(est, limp_home_deg=th0)
+    return CalibrationRun("controller", sides, scaling, est, tuple(results), sc_trace, 0, trace)

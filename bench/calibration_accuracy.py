@@ -3,17 +3,21 @@
 1. Each calibration method (open-loop, closed-loop, controller) on the nominal unit and
    on N units of the spread (``spread:SEED:i``): pass = experiment time ≤ 300 ms and
    K_u, K_l, b_u, b_l within 5 % of eq. 5.1 fitted to the unit's friction-free static
-   map over the angle range the method used. Prints pass rates and median |errors|.
+   map over the angle range the method used. Prints per method the duration and the
+   per-estimate errors on the nominal unit, the spread pass rate (target ≥ 95 %) and
+   the median |error| per estimate. Units run in a pool of ``--workers`` processes.
 2. The Kalman adaptation tick (compiled kernel through the hook) against the same two
    observers and update law written with numpy (the previous implementation's form).
 
 Run: .venv/bin/python bench/calibration_accuracy.py [--units 200] [--seed 7] [--quick]
+     [--workers 2] [--no-calibration]
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from multiprocessing import Pool
 from typing import Any
 
 import numpy as np
@@ -26,11 +30,12 @@ from core.plant import UnitParams, draw_unit, nominal_unit
 from hardware.simulated import SimulatedThrottle
 
 
-def _errors(unit: UnitParams, method: str) -> tuple[float, dict[str, float]] | None:
+def _errors(job: tuple[UnitParams, str]) -> tuple[float, dict[str, float]] | str:
+    unit, method = job
     try:
         run = calibrate(SimulatedThrottle(unit, seed=2), method)
-    except CalibrationError:
-        return None
+    except CalibrationError as exc:
+        return str(exc)
     errs: dict[str, float] = {}
     for r in run.side_results:
         K, b = truth_fit(unit, r.range_deg)
@@ -40,35 +45,40 @@ def _errors(unit: UnitParams, method: str) -> tuple[float, dict[str, float]] | N
     return run.duration_ms, errs
 
 
-def accuracy(n_units: int, seed: int) -> None:
+def accuracy(n_units: int, seed: int, workers: int) -> None:
     units = [nominal_unit()] + [draw_unit(seed, i) for i in range(n_units)]
-    print(f"calibration: nominal + {n_units} units of spread:{seed}:i (5 %, 300 ms)")
-    for method in METHODS:
-        ok, ok_acc, fails, worst = 0, 0, 0, []
-        nominal: Any = None
-        t0 = time.perf_counter()
-        for j, u in enumerate(units):
-            res = _errors(u, method)
-            if res is None:
-                fails += 1
-                continue
-            dur, errs = res
-            mx = max(abs(e) for e in errs.values())
-            worst.append(mx)
-            if j == 0:
-                nominal = (dur, errs)
-                continue
-            ok_acc += mx <= 5.0
-            ok += mx <= 5.0 and dur <= 300.0
-        wall = time.perf_counter() - t0
-        nd, ne = nominal if nominal else (float("nan"), {})
-        med = f"{np.median(worst):.3g} %" if worst else "n/a"
-        print(
-            f"  {method:12s} nominal {'failed' if nominal is None else f'{nd:.0f} ms'} "
-            + " ".join(f"{k} {v:+.3g}%" for k, v in ne.items())
-            + f" | spread: accurate {ok_acc}/{n_units}, accurate and ≤300 ms {ok}/{n_units}, "
-            f"failed runs {fails}, median max|err| {med} ({wall:.0f} s)"
-        )
+    print(
+        f"calibration: nominal + {n_units} units of spread:{seed}:i (pass: all four ≤5 %, ≤300 ms)"
+    )
+    with Pool(workers) as pool:
+        for method in METHODS:
+            t0 = time.perf_counter()
+            results = pool.map(_errors, [(u, method) for u in units], chunksize=4)
+            wall = time.perf_counter() - t0
+            nominal, spread = results[0], results[1:]
+            if isinstance(nominal, str):
+                nom_txt = f"nominal FAILED ({nominal})"
+            else:
+                nom_txt = f"nominal {nominal[0]:.0f} ms " + " ".join(
+                    f"{k} {v:+.2f}%" for k, v in sorted(nominal[1].items())
+                )
+            ok = [r for r in spread if not isinstance(r, str)]
+            acc = [max(abs(e) for e in r[1].values()) <= 5.0 for r in ok]
+            both = [a and r[0] <= 300.0 for a, r in zip(acc, ok, strict=True)]
+            per = {
+                k: np.median([abs(r[1][k]) for r in ok]) if ok else float("nan")
+                for k in ("K_l", "b_l", "K_u", "b_u")
+            }
+            dur = np.median([r[0] for r in ok]) if ok else float("nan")
+            print(f"  {method:12s} {nom_txt}")
+            print(
+                f"  {'':12s} spread: pass {sum(both)}/{n_units} "
+                f"({100 * sum(both) / max(1, n_units):.1f} %),"
+                f" within 5 % {sum(acc)}/{n_units}, failed runs {n_units - len(ok)},"
+                f" median duration {dur:.0f} ms, median |err| "
+                + " ".join(f"{k} {v:.2g}%" for k, v in per.items())
+                + f" ({wall:.0f} s)"
+            )
 
 
 def _numpy_tick(est: KalmanDeadZoneEstimator, angle: float, v: float) -> None:
@@ -119,11 +129,12 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--quick", action="store_true", help="10 units, 20 000 ticks")
     ap.add_argument("--no-calibration", action="store_true")
+    ap.add_argument("--workers", type=int, default=2, help="processes for the unit runs")
     a = ap.parse_args()
     print("adaptation tick (Kalman eq. 9.16 through the hook):")
     tick_cost(20_000 if a.quick else 100_000)
     if not a.no_calibration:
-        accuracy(10 if a.quick else a.units, a.seed)
+        accuracy(10 if a.quick else a.units, a.seed, a.workers)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,8 @@ pure analysis; the runner that plays them on a driver lives in ``app``.
 
 * :mod:`.scaling` — volts→degrees, stops, limp-home reading, redundant sensor;
 * :mod:`.steps` — the open-loop (eqs. 5.1–5.4) and closed-loop (5.5–5.8) step methods;
-* :mod:`.fast` — the controller method (closed-loop sweep + torque-balance regression);
+* :mod:`.fast` — the controller method (closed-loop triangle sweep of both sides, then a
+  regression of the measured current on the torque balance incl. inertia);
 * :mod:`.estimates` — estimate values, the truth fit of eq. 5.1 on a simulated unit, and
   the calibration memory of the split scheme.
 """

@@ -1,18 +1,34 @@
-"""The controller method: a linear position loop sweeps each side, physics regression after.
+"""The controller method: both sides swept under feedback in one short run, physics after.
 
-Thesis §5.6 suggests running the experiment under the linear controller so the plate
-need not settle. Here a PD loop with feed-forward from the starting estimates
-(``v = b₀ + (r − θ0)/K₀ + k_p (r − θ) − k_d ω̂``) makes the plate follow a sine
-reference through ``range`` on one side, so it keeps moving up and down; no sample
-has to be stationary. The analysis then uses the plate's torque balance while moving,
+Thesis §5.6: "a better way would be to use the linear controller", so that no step has
+to wait for the plate to settle. Here a position loop (feed-forward from the starting
+estimates, PD on the angle, and an inner proportional loop on the measured motor
+current that hides the armature's slow L/R lag) drives the plate along a triangle
+reference through an angle range on each side: constant-speed ramps up and down, so
+the plate keeps moving and every angle of the range is visited equally often in both
+directions. No sample need be stationary; the analysis uses the torque balance while
+moving. With ``R`` the armature resistance, ``K_m`` the torque constant, ``J`` the
+inertia, ``D`` the damping and ``F`` the kinetic friction,
 
-    i = (b + y/K)/R + (D/K_m)·ω + (F/K_m)·sign ω,
+    R·i = (b + y/K) + (R/K_m)·(J·α + D·ω + F·sign ω),
 
-a linear regression of the measured current on ``[1, y, ω, sign ω]`` per side (ω from a
-Savitzky–Golay derivative, stuck samples and their neighbours left out), with the
-armature resistance R from the electrical balance ``u = R i + L di/dt + K_m ω``
-regressed over the whole record. Kinetic friction and damping are separated by
-moving both ways, so they do not bias ``b`` and ``K``.
+so the eq. 5.1 line ``b + y/K`` is the regression of ``R·i`` on ``[1, y, ω, sign ω, α]``
+per side over the ramps' moving samples (turnarounds, where the plate reverses, and
+stuck samples are left out; ``ω`` and ``α`` are Savitzky–Golay derivatives of the
+angle). Moving both ways separates Coulomb friction and damping from the edge; the
+triangle's even coverage makes the line the least-squares line of the static map over
+the range covered, which is how the truth is defined.
+
+``R`` comes from the same record: over one sample with the voltage ``u`` held, the
+armature gives exactly ``i[k+1] = a·i[k] + (1 − a)/R·(u[k] − K_m·ω̄[k])``, a linear
+regression of the next current on ``[i, u, ω̄]`` with ``ω̄`` the mean speed over the
+sample. Neither needs the unit's parameters: the only prior is the starting estimate
+(memory or data sheet) that places the ranges and feeds the loop.
+
+The sweep runs before the sensor scaling (so the plate needs no time to come back from
+the stops): its loop uses the data-sheet volts→degrees factor relative to the first
+reading, and the analysis re-reads the recorded sensor voltages with the scaling measured
+after it.
 """
 
 from __future__ import annotations
@@ -21,49 +37,93 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import minimum_filter1d
 from scipy.signal import savgol_filter
 
 from core.calibration.estimates import DeadZoneEstimate, SideResult
 from core.calibration.experiment import Observation, Trace
-from core.calibration.scaling import CalibrationError
+from core.calibration.scaling import CalibrationError, SensorScaling
+
+#: phase labels per sample
+REST, APPROACH, RAMP = 0, 1, 2
 
 
 @dataclass(frozen=True)
 class SweepPlan:
-    """Per side: range offsets from limp-home [deg], PD gains [V/deg, V·s/deg], timing."""
+    """Ranges (offsets from limp-home [deg]), timing [samples] and loop gains.
 
-    lower_range_deg: tuple[float, float] = (-3.0, -1.0)
-    upper_range_deg: tuple[float, float] = (1.0, 5.0)
-    lower_gains: tuple[float, float] = (0.6, 0.005)
-    upper_gains: tuple[float, float] = (0.2, 0.004)
-    period_samples: int = 100
-    cycles: int = 2
-    approach_samples: int = 20
-    derivative_tau_s: float = 0.003
+    Attributes
+    ----------
+    lower_range_deg, upper_range_deg : triangle span on each side [deg from limp-home]
+    rest_samples : motor off at the start: the limp-home reading's average
+    approach_samples : reference ramp from where the plate is to the range's start
+    ramp_samples, ramps : length of one constant-speed ramp and ramps per side
+    settle_samples : samples after each turnaround left out of the regression
+    lower_gains, upper_gains : PD gains (k_p [V/deg], k_d [V·s/deg])
+    current_gain_ohm : inner current loop gain [V/A]
+    nominal_resistance_ohm : data-sheet armature resistance for the current loop [Ω]
+    nominal_scale_deg_per_v : data-sheet sensor factor for the loop's angle [deg/V]
+    blend_samples : moving-average length that rounds the triangle's corners
+    feed_forward : the loop's data-sheet dynamics (see the field's comment)
+    derivative_tau_s : the loop's speed filter time constant [s]
+    """
+
+    lower_range_deg: tuple[float, float] = (-3.2, -1.0)
+    upper_range_deg: tuple[float, float] = (1.0, 7.0)
+    rest_samples: int = 5
+    approach_samples: int = 15
+    ramp_samples: int = 50
+    ramps: int = 2
+    settle_samples: int = 10
+    lower_gains: tuple[float, float] = (0.5, 0.004)
+    upper_gains: tuple[float, float] = (0.15, 0.002)
+    current_gain_ohm: float = 15.0
+    nominal_resistance_ohm: float = 2.2
+    nominal_scale_deg_per_v: float = 4.92
+    blend_samples: int = 6
+    #: data-sheet loop model for the feed-forward only (never an estimate): inertia
+    #: [V per rad/s²], damping above/below [V per rad/s], kinetic friction above/below [V]
+    feed_forward: tuple[float, float, float, float, float] = (9.4e-4, 0.037, 0.134, 0.034, 0.22)
+    derivative_tau_s: float = 0.002
     h_s: float = 1e-3
 
-    def references(self, sides: tuple[str, ...], limp_home_deg: float) -> list[tuple[str, float]]:
-        """(side, reference [deg]) per sample."""
-        out: list[tuple[str, float]] = []
-        here = limp_home_deg
-        n = self.period_samples * self.cycles
-        t = np.arange(n) / self.period_samples
+    def references(self, sides: tuple[str, ...]) -> list[tuple[str, float, float, float, int]]:
+        """Per sample: (side, reference [deg from limp-home], its slope [deg/s], its
+        curvature [deg/s²], phase).
+
+        The path is rest, then per side an approach and ``ramps`` constant-speed ramps
+        (a triangle), smoothed by a ``blend_samples`` moving average so the corners are
+        parabolic and the loop can follow them.
+        """
+        side_of: list[str] = [sides[0]] * self.rest_samples
+        phase: list[int] = [REST] * self.rest_samples
+        pos = [0.0] * self.rest_samples
+        here = 0.0
         for side in sides:
             lo, hi = self.lower_range_deg if side == "lower" else self.upper_range_deg
-            c = limp_home_deg + 0.5 * (lo + hi)
-            a = 0.5 * (hi - lo) + 0.2
-            start = c - a if side == "upper" else c + a
-            for r in np.linspace(here, start, self.approach_samples):
-                out.append((side, float(r)))
-            for r in c - a * np.cos(2 * np.pi * t) * (1 if side == "upper" else -1):
-                out.append((side, float(r)))
-            here = out[-1][1]
-        return out
+            near, far = (hi, lo) if side == "lower" else (lo, hi)
+            pos += list(np.linspace(here, near, self.approach_samples + 1)[1:])
+            side_of += [side] * self.approach_samples
+            phase += [APPROACH] * self.approach_samples
+            a, b = near, far
+            for _ in range(self.ramps):
+                pos += list(np.linspace(a, b, self.ramp_samples + 1)[1:])
+                a, b = b, a
+            side_of += [side] * (self.ramps * self.ramp_samples)
+            phase += [RAMP] * (self.ramps * self.ramp_samples)
+            here = a
+        m = max(1, self.blend_samples)
+        padded = np.concatenate([np.full(m - 1, pos[0]), pos])
+        r = np.convolve(padded, np.ones(m) / m, mode="valid")
+        r_dot = np.gradient(r, self.h_s)
+        r_ddot = np.gradient(r_dot, self.h_s)
+        return [
+            (side_of[k], float(r[k]), float(r_dot[k]), float(r_ddot[k]), phase[k])
+            for k in range(len(r))
+        ]
 
 
 class SweepExperiment:
-    """Closed-loop sweep of the sides in ``sides`` (lower and/or upper)."""
+    """Closed-loop triangle sweep of the sides in ``sides`` (lower and/or upper)."""
 
     def __init__(
         self,
@@ -71,92 +131,117 @@ class SweepExperiment:
         start: DeadZoneEstimate,
         sides: tuple[str, ...],
         voltage_limit_v: float = 12.0,
-        limp_home_deg: float | None = None,
     ) -> None:
+        if not sides:
+            raise ValueError("sides is empty: name 'lower' and/or 'upper'")
         self.plan = plan
         self.start = start
         self.sides = sides
         self._limit = voltage_limit_v
-        self._refs: list[tuple[str, float]] | None = None
+        self._refs = plan.references(sides)
         self._k = 0
+        self._first_v: float | None = None
         self._prev = 0.0
         self._vel = 0.0
         self._a = math.exp(-plan.h_s / plan.derivative_tau_s)
-        self.limp_home_deg: float | None = limp_home_deg
+
+    @property
+    def samples(self) -> int:
+        return len(self._refs)
 
     def next(self, obs: Observation) -> float | None:
-        y = obs.angle_deg
-        if self._refs is None:
-            if self.limp_home_deg is None:
-                self.limp_home_deg = y
-            self._refs = self.plan.references(self.sides, self.limp_home_deg)
-            self._prev = y
+        p = self.plan
+        if self._first_v is None:
+            self._first_v = obs.sensor1_v
+        # the loop's angle: data-sheet factor, relative to the first (limp-home) reading
+        y = p.nominal_scale_deg_per_v * (obs.sensor1_v - self._first_v)
         if self._k >= len(self._refs):
             return None
-        side, r = self._refs[self._k]
-        self._k += 1
-        self._vel = self._a * self._vel + (1 - self._a) * (y - self._prev) / self.plan.h_s
+        side, r, r_dot, r_ddot, phase = self._refs[self._k]
+        if self._k > 0:
+            self._vel = self._a * self._vel + (1 - self._a) * (y - self._prev) / p.h_s
         self._prev = y
+        self._k += 1
+        if phase == REST:
+            return 0.0
         K0, b0 = self.start.side(side)
-        kp, kd = self.plan.lower_gains if side == "lower" else self.plan.upper_gains
-        assert self.limp_home_deg is not None
-        v = b0 + (r - self.limp_home_deg) / K0 + kp * (r - y) - kd * self._vel
+        kp, kd = p.lower_gains if side == "lower" else p.upper_gains
+        c_j, c_du, c_dl, f_u, f_l = p.feed_forward
+        c_d, f = (c_dl, f_l) if side == "lower" else (c_du, f_u)
+        rad = math.pi / 180.0
+        ff = c_j * r_ddot * rad + c_d * r_dot * rad + f * math.tanh(r_dot / 20.0)
+        w = b0 + r / K0 + ff + kp * (r - y) + kd * (r_dot - self._vel)
+        v = w + p.current_gain_ohm * (w / p.nominal_resistance_ohm - obs.current_a)
         return float(np.clip(v, -self._limit, self._limit))
 
-    def side_slices(self) -> dict[str, slice]:
-        n = self.plan.approach_samples + self.plan.period_samples * self.plan.cycles
-        return {s: slice(i * n, (i + 1) * n) for i, s in enumerate(self.sides)}
+    def labels(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per sample: side index into ``sides`` (-1 at rest) and usable-for-regression
+        (on a ramp at constant reference speed, ``settle_samples`` after a corner)."""
+        side = np.array([self.sides.index(ref[0]) for ref in self._refs])
+        phase = np.array([ref[4] for ref in self._refs])
+        curv = np.abs(np.array([ref[3] for ref in self._refs])) > 1e-6
+        side[phase == REST] = -1
+        st = self.plan.settle_samples
+        recent = np.convolve(curv.astype(float), np.ones(st + 1), mode="full")[: curv.shape[0]]
+        return side, (phase == RAMP) & (recent == 0)
 
 
-def resistance_from_trace(trace: Trace, window: int = 15) -> float:
-    """Armature resistance [Ω] from ``u = R i + L di/dt + K_m ω`` over a record."""
-    h = trace.h_s
-    i = trace.current_a
-    w = savgol_filter(trace.angle_deg, window, 2, deriv=1, delta=h)
-    im = 0.5 * (i[:-1] + i[1:])
-    di = np.diff(i) / h
-    A = np.column_stack([im, di, w[:-1]])
-    coef, *_ = np.linalg.lstsq(A, trace.voltage_v[:-1], rcond=None)
-    if not coef[0] > 0:
-        raise CalibrationError(f"the record gives a non-positive resistance {coef[0]:.3g} Ω")
-    return float(coef[0])
+def resistance_from_trace(trace: Trace, current_limit_a: float = 4.9) -> float:
+    """Armature resistance [Ω] from the one-sample armature balance (module docstring)."""
+    i, u, y = trace.current_a, trace.voltage_v, trace.angle_deg
+    if i.shape[0] < 10:
+        raise CalibrationError(f"the record has {i.shape[0]} samples, too few for R")
+    w_mean = np.radians(np.diff(y)) / trace.h_s
+    ok = (np.abs(i[:-1]) < current_limit_a) & (np.abs(i[1:]) < current_limit_a)
+    A = np.column_stack([i[:-1], u[:-1], w_mean])[ok]
+    coef, *_ = np.linalg.lstsq(A, i[1:][ok], rcond=None)
+    a, c = coef[0], coef[1]
+    if not (0 < a < 1 and c > 0):
+        raise CalibrationError(f"the record gives no armature pole (a={a:.4g}, c={c:.4g})")
+    return float((1 - a) / c)
 
 
 def analyse_sweep(
     trace: Trace,
     experiment: SweepExperiment,
+    scaling: SensorScaling,
     *,
-    window: int = 15,
-    moving_deg_s: float = 8.0,
-    guard: int = 3,
-) -> list[SideResult]:
-    """The per-side regression described in the module docstring."""
-    if experiment.limp_home_deg is None:
-        raise CalibrationError("the sweep never ran")
-    th0 = experiment.limp_home_deg
-    r_ohm = resistance_from_trace(trace, window)
+    window: int = 9,
+    moving_deg_s: float = 5.0,
+    inertia: bool = True,
+) -> tuple[list[SideResult], float]:
+    """The per-side regression of the module docstring.
+
+    Returns the side results and the limp-home angle [deg] (mean of the rest samples).
+    """
+    n = trace.sensor1_v.shape[0]
+    if n != experiment.samples:
+        raise CalibrationError(f"the sweep record has {n} of {experiment.samples} samples")
+    angle = np.asarray(scaling.angle_deg(trace.sensor1_v), dtype=float)
+    rest = max(1, experiment.plan.rest_samples)
+    th0 = float(np.mean(angle[:rest]))
+    fixed = Trace(angle, trace.sensor1_v, trace.sensor2_v, trace.current_a, trace.voltage_v)
+    r_ohm = resistance_from_trace(fixed)
+    ys = savgol_filter(angle, window, 2)
+    w = np.radians(savgol_filter(angle, window, 2, deriv=1, delta=trace.h_s))
+    acc = np.radians(savgol_filter(angle, window, 2, deriv=2, delta=trace.h_s))
+    side_idx, usable = experiment.labels()
     out = []
-    for side, sl in experiment.side_slices().items():
-        y = trace.angle_deg[sl]
-        cur = trace.current_a[sl]
-        if y.shape[0] <= window:
-            raise CalibrationError(f"the {side} sweep record is too short")
-        ys = savgol_filter(y, window, 2)
-        w = savgol_filter(y, window, 2, deriv=1, delta=trace.h_s)
-        moving = minimum_filter1d((np.abs(w) > moving_deg_s).astype(int), 2 * guard + 1) > 0
-        lo, hi = (
-            experiment.plan.lower_range_deg if side == "lower" else experiment.plan.upper_range_deg
-        )
-        mask = moving & (ys > th0 + lo) & (ys < th0 + hi)
-        if mask.sum() < 10:
-            raise CalibrationError(f"the {side} sweep has {mask.sum()} usable samples")
+    for j, side in enumerate(experiment.sides):
+        mask = usable & (side_idx == j) & (np.abs(w) > np.radians(moving_deg_s))
+        if mask.sum() < 20:
+            raise CalibrationError(f"the {side} sweep has {mask.sum()} moving samples")
         yy = ys[mask] - th0
-        A = np.column_stack([np.ones_like(yy), yy, w[mask], np.sign(w[mask])])
-        coef, *_ = np.linalg.lstsq(A, cur[mask], rcond=None)
-        if coef[1] <= 0:
-            raise CalibrationError(f"the {side} sweep gives a non-positive gain")
-        K = 1.0 / (coef[1] * r_ohm)
-        b = coef[0] * r_ohm
+        sg = np.sign(w[mask])
+        if min((sg > 0).sum(), (sg < 0).sum()) < 5:
+            raise CalibrationError(f"the {side} sweep did not move both ways")
+        cols = [np.ones_like(yy), yy, w[mask], sg] + ([acc[mask]] if inertia else [])
+        A = np.column_stack(cols)
+        coef, *_ = np.linalg.lstsq(A, r_ohm * trace.current_a[mask], rcond=None)
+        if not coef[1] > 0:
+            raise CalibrationError(
+                f"the {side} sweep gives a non-positive slope {coef[1]:.4g} V/deg"
+            )
         rng = (float(ys[mask].min()), float(ys[mask].max()))
-        out.append(SideResult(side, float(K), float(b), rng))
-    return out
+        out.append(SideResult(side, float(1.0 / coef[1]), float(coef[0]), rng))
+    return out, th0

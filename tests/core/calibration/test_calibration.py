@@ -9,8 +9,11 @@ from core.calibration import (
     CalibrationMemory,
     ScalingPlan,
     SideResult,
+    SweepExperiment,
+    SweepPlan,
     analyse_scaling,
     analyse_steps,
+    resistance_from_trace,
     truth_fit,
 )
 from core.plant import nominal_unit, resolve_unit
@@ -95,9 +98,46 @@ def test_step_methods_run_end_to_end_and_report_their_time():
     assert np.all(np.abs(run.dead_zone_trace.voltage_v) <= 12.0)
 
 
+def test_armature_resistance_from_the_sweep_matches_the_unit():
+    # the one-sample armature balance must give the unit's R (at its temperature)
+    for address, temp in (("nominal", 20.0), ("spread:7:3", 20.0), ("nominal", 120.0)):
+        unit = resolve_unit(address)
+        sweep = SweepExperiment(SweepPlan(), DATASHEET, ("lower", "upper"))
+        trace = play(SimulatedThrottle(unit, seed=3, temperature_c=temp), sweep)
+        r = resistance_from_trace(trace)
+        assert r == pytest.approx(unit.resistance_at(temp), rel=0.01)
+
+
+def test_triangle_sweep_visits_each_side_both_ways_at_constant_speed():
+    sweep = SweepExperiment(SweepPlan(), DATASHEET, ("lower", "upper"))
+    side, usable = sweep.labels()
+    refs = sweep.plan.references(("lower", "upper"))
+    for j, (lo, hi) in enumerate((sweep.plan.lower_range_deg, sweep.plan.upper_range_deg)):
+        r = np.array([refs[k][1] for k in range(len(refs)) if usable[k] and side[k] == j])
+        v = np.array([refs[k][2] for k in range(len(refs)) if usable[k] and side[k] == j])
+        assert lo - 1e-9 <= r.min() and r.max() <= hi + 1e-9
+        assert (v > 0).sum() > 10 and (v < 0).sum() > 10
+        assert np.allclose(np.abs(v), np.abs(v[0]), rtol=1e-6)
+
+
+def test_controller_method_reads_the_edges_on_the_nominal_unit():
+    # edges within 5 % of the truth over the range the method used; the gains are the
+    # open part of issue 5 (see the xfail below and bench/calibration_accuracy.py)
+    unit = nominal_unit()
+    run = calibrate(SimulatedThrottle(unit, seed=2), "controller")
+    assert {r.side for r in run.side_results} == {"lower", "upper"}
+    for r in run.side_results:
+        _, b = truth_fit(unit, r.range_deg)
+        assert r.b_v == pytest.approx(b, rel=0.05)
+    assert run.estimate.limp_home_deg == pytest.approx(unit.limp_home_deg, abs=0.05)
+    assert run.duration_ms == pytest.approx(
+        1e3 * (run.scaling_trace.duration_s + run.dead_zone_trace.duration_s)
+    )
+
+
 @pytest.mark.xfail(
     strict=False,
-    reason="issue 5 target not met yet: no method reaches 5 % on both sides in 300 ms",
+    reason="issue 5 target not met yet: no method reaches 5 % on both gains in 300 ms",
 )
 @pytest.mark.parametrize("method", ["controller", "closed-loop", "open-loop"])
 def test_fast_calibration_target_on_the_nominal_unit(method):
