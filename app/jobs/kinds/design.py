@@ -22,6 +22,21 @@ from app.store import ValidationError, paramsets, runs
 REGIONS = ("above", "below")
 
 
+def _weight_presets(schema: dict[str, Any]) -> None:
+    """Put the named weight presets into the ``weights`` field's JSON schema.
+
+    The dashboard's weight editor prefills from ``presets`` (GET /api/jobs/kinds), so the
+    numbers live in one place (core.design.presets), in the form ``weights`` accepts.
+    """
+    from core.design.presets import PRESETS, preset
+    from core.design.serialize import weights_to_dict
+
+    schema["presets"] = {
+        name: {region: weights_to_dict(w) for region, w in preset(name)[1].items()}
+        for name in PRESETS
+    }
+
+
 class DesignInputs(JobInputs):
     identification_run_id: int = Field(ge=1, description="a done identification run")
     compensation: Literal["none", "hard", "soft"] = "hard"
@@ -31,6 +46,7 @@ class DesignInputs(JobInputs):
     weights: dict[str, Any] | None = Field(
         default=None,
         description='per region {"above": {"controller": {...}, "observer": {...}}, ...}',
+        json_schema_extra=_weight_presets,
     )
 
 
