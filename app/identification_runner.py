@@ -443,3 +443,42 @@ def result_to_dict(
             "stop_below_v": unit.volts(unit.kinetic_friction_below_nm, temperature_c),
         }
     return out
+
+
+def tuned_law_from_identification(
+    result: IdentificationResult, voltage_limit_v: float = 12.0
+) -> Any:
+    """The tuned controller built from an identification alone.
+
+    The reduced third-order models above and below give the LQG designs and (fitted,
+    see :meth:`core.control.trajectory.InverseModel.fit_to_models`) the feed-forward's
+    plant dynamics; the dead-zone sweep gives the edges, the limp-home position and the
+    static map beyond the edges (:func:`core.identification.staticmap.static_map_from_sweep`);
+    the friction tests the kinetic friction per side.
+    """
+    from core.control import DeadZone
+    from core.control.factory import tuned_law_from_models
+    from core.design.model import make_model
+    from core.identification.staticmap import static_map_from_sweep
+
+    if result.sweep is None:
+        raise ValueError("the identification has no dead-zone sweep record to build from")
+    models = {}
+    for side, m in result.models.items():
+        r = m.reduction.model
+        models[side] = make_model(r.A, r.B, r.C, r.D, r.h_s)
+    dz = result.dead_zone
+    smap = static_map_from_sweep(
+        result.sweep.voltage_v, result.sweep.angle_deg, dz.limp_home_deg, dz.b_u_v, dz.b_l_v
+    )
+    return tuned_law_from_models(
+        models["above"],
+        models["below"],
+        DeadZone(dz.b_u_v, dz.b_l_v, dz.limp_home_deg),
+        voltage_limit_v,
+        friction_v=(result.friction_above.stop_v, result.friction_below.stop_v),
+        rise_v=(
+            (smap.above_offsets_deg, smap.above_rise_v),
+            (smap.below_offsets_deg, smap.below_rise_v),
+        ),
+    )

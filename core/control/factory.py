@@ -148,13 +148,18 @@ def tuned_law_from_models(
     voltage_limit_v: float = 12.0,
     friction_v: tuple[float, float] | None = None,
     template_unit: UnitParams | None = None,
+    rise_v: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] | None = None,
 ) -> ControlLaw:
     """The tuned controller designed from given models (see :func:`to_physical_basis`).
 
-    The feed-forward's inverse model comes from the models themselves (motor, inertia,
-    per-side stiffness and damping, read off their physical-basis form); the kinetic
-    friction ``(above, below)`` [V] from ``friction_v`` (e.g. an identification's
-    friction test) or else the template unit's.
+    The feed-forward's inverse model is fitted to the models themselves (inertia, motor
+    constant, per-side stiffness and damping; the armature's R and L from the template
+    unit, see :meth:`InverseModel.fit_to_models`); the kinetic friction
+    ``(above, below)`` [V] from ``friction_v`` (e.g. an identification's
+    friction test) or else the template unit's; the springs' rise beyond the edges
+    ``(above, below)``, each ``(offsets [deg], volts)``, from ``rise_v`` (e.g. the static
+    map of the identification's dead-zone sweep) or else linear with the models'
+    stiffness.
     """
     unit = template_unit or nominal_unit()
     a, b = tuned_designs_from_models(above, below, unit)
@@ -163,10 +168,18 @@ def tuned_law_from_models(
             unit.volts(unit.kinetic_friction_above_nm),
             unit.volts(unit.kinetic_friction_below_nm),
         )
-    inverse = InverseModel.from_physical_models(
-        a.model.A, b.model.A, a.model.B, a.model.h_s, friction_v[0], friction_v[1],
-        max(unit.overlap_deg / 2.0, 0.05),
-    )  # fmt: skip
+    inverse = InverseModel.fit_to_models(
+        (a.model.A, a.model.B, a.model.C),
+        (b.model.A, b.model.B, b.model.C),
+        a.model.h_s,
+        unit.resistance_ohm,
+        unit.inductance_h,
+        InverseModel.from_unit(unit),
+        friction_v[0],
+        friction_v[1],
+        rise_v[0] if rise_v else None,
+        rise_v[1] if rise_v else None,
+    )
     cfg = LawConfig(voltage_limit_v=voltage_limit_v, **TUNED_CONFIG)  # type: ignore[arg-type]
     return ControlLaw(a, b, dead_zone, cfg, inverse=inverse)
 

@@ -102,48 +102,93 @@ class InverseModel:
         )
 
     @staticmethod
-    def from_physical_models(
-        A_above: np.ndarray,
-        A_below: np.ndarray,
-        B: np.ndarray,
+    def fit_to_models(
+        above: tuple[np.ndarray, np.ndarray, np.ndarray],
+        below: tuple[np.ndarray, np.ndarray, np.ndarray],
         h_s: float,
+        resistance_ohm: float,
+        inductance_h: float,
+        start: InverseModel,
         friction_above_v: float,
         friction_below_v: float,
-        overlap_half_deg: float,
+        rise_above: tuple[tuple[float, ...], tuple[float, ...]] | None = None,
+        rise_below: tuple[tuple[float, ...], tuple[float, ...]] | None = None,
+        frequencies_rad_s: np.ndarray | None = None,
     ) -> InverseModel:
-        """From discrete models in the physical basis ``[θ rad, ω, i]`` (e.g. identified
-        models brought there by :func:`core.control.factory.to_physical_basis`): each
-        side's spring is linear with the model's stiffness."""
-        params = []
-        for A in (A_above, A_below):
+        """Physical parameters whose ZOH models match given (identified) models.
+
+        A third-order voltage→angle model has four coefficients, the physics six
+        (J, Km, R, L, and K, D per side): with the armature's R and L given (measured,
+        or a template's), J, Km and each side's K and D are fitted by least squares to
+        the models' frequency responses (log magnitude and phase, 5–300 rad/s, the
+        identification's trusted band), both sides at once with one motor and plate.
+        ``above``/``below`` are ``(A, B, C)`` of discrete models [deg/V] at ``h_s``;
+        ``start`` gives the initial guess (e.g. a template unit's inverse).
+        """
+        import scipy.optimize
+
+        w = (
+            np.logspace(np.log10(5.0), np.log10(300.0), 40)
+            if frequencies_rad_s is None
+            else np.asarray(frequencies_rad_s, dtype=float)
+        )
+        z = np.exp(1j * w * h_s)
+
+        def response(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
             n = A.shape[0]
-            big = np.zeros((n + 1, n + 1))
-            big[:n, :n] = A
-            big[:n, n] = np.asarray(B).ravel()
-            big[n, n] = 1.0
-            c = np.real(scipy.linalg.logm(big)) / h_s
-            Ac, bc = c[:n, :n], c[:n, n]
-            ind = 1.0 / bc[2]
-            res = -Ac[2, 2] * ind
-            km = -Ac[2, 1] * ind
-            j = km / Ac[1, 2]
-            params.append((j, km, res, ind, -Ac[1, 0] * j, -Ac[1, 1] * j))
-        (j, km, res, ind, k_a, d_a), (_, _, _, _, k_b, d_b) = params
+            return np.array([(C @ np.linalg.solve(zk * np.eye(n) - A, B)).item() for zk in z])
+
+        targets = [response(*(np.asarray(x, dtype=float) for x in m)) for m in (above, below)]
+
+        def physical(j: float, km: float, k: float, d: float) -> np.ndarray:
+            a = np.array(
+                [
+                    [0.0, 1.0, 0.0],
+                    [-k / j, -d / j, km / j],
+                    [0.0, -km / inductance_h, -resistance_ohm / inductance_h],
+                ]
+            )
+            big = np.zeros((4, 4))
+            big[:3, :3] = a * h_s
+            big[2, 3] = h_s / inductance_h
+            e = scipy.linalg.expm(big)
+            c = np.array([[1.0 / DEG, 0.0, 0.0]])
+            return response(e[:3, :3], e[:3, 3:], c)
+
+        s0 = start
+        k_a0 = s0.rise_above_v[1] / s0.rise_above_deg[1] / DEG * s0.torque_constant_nm_per_a
+        k_a0 /= s0.resistance_ohm
+        k_b0 = s0.rise_below_v[1] / s0.rise_below_deg[1] / DEG * s0.torque_constant_nm_per_a
+        k_b0 /= s0.resistance_ohm
+        x0 = np.log([s0.inertia_kgm2, s0.torque_constant_nm_per_a, k_a0,
+                     s0.damping_above_nms, k_b0, s0.damping_below_nms])  # fmt: skip
+
+        def residual(x: np.ndarray) -> np.ndarray:
+            j, km, ka, da, kb, db = np.exp(x)
+            out = []
+            for g, (k, d) in zip(targets, ((ka, da), (kb, db)), strict=True):
+                ratio = np.log(physical(j, km, k, d) / g)
+                out.extend([ratio.real, ratio.imag])
+            return np.concatenate(out)
+
+        fit = scipy.optimize.least_squares(residual, x0, method="lm")
+        j, km, ka, da, kb, db = np.exp(fit.x)
         span = 90.0
+        to_v = span * DEG * resistance_ohm / km  # stiffness [N·m/rad] → rise over span [V]
         return InverseModel(
-            inertia_kgm2=j,
-            torque_constant_nm_per_a=km,
-            resistance_ohm=res,
-            inductance_h=ind,
-            damping_above_nms=d_a,
-            damping_below_nms=d_b,
+            inertia_kgm2=float(j),
+            torque_constant_nm_per_a=float(km),
+            resistance_ohm=resistance_ohm,
+            inductance_h=inductance_h,
+            damping_above_nms=float(da),
+            damping_below_nms=float(db),
             friction_above_v=friction_above_v,
             friction_below_v=friction_below_v,
-            overlap_half_deg=overlap_half_deg,
-            rise_above_deg=(0.0, span),
-            rise_above_v=(0.0, k_a * span * DEG * res / km),
-            rise_below_deg=(0.0, span),
-            rise_below_v=(0.0, k_b * span * DEG * res / km),
+            overlap_half_deg=start.overlap_half_deg,
+            rise_above_deg=rise_above[0] if rise_above else (0.0, span),
+            rise_above_v=rise_above[1] if rise_above else (0.0, ka * to_v),
+            rise_below_deg=rise_below[0] if rise_below else (0.0, span),
+            rise_below_v=rise_below[1] if rise_below else (0.0, kb * to_v),
         )
 
     def pack(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

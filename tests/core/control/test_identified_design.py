@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
 
-from app.identification_runner import identify
-from core.battery import run_battery, select_steps
-from core.control import DeadZone
-from core.control.factory import to_physical_basis, tuned_law_from_models
+from app.identification_runner import identify, tuned_law_from_identification
+from core.battery import run_battery
+from core.control.factory import to_physical_basis
 from core.design.model import make_model
 from core.plant import nominal_unit
 from core.plant.linearize import linearize_discrete
@@ -27,16 +26,13 @@ def test_basis_change_keeps_the_transfer_function_and_reaches_the_template():
 
 
 @pytest.mark.slow
-def test_tuned_controller_from_identified_models_passes_above():
+def test_tuned_controller_from_the_identification_alone_runs_the_battery():
+    """Models, edges, static map and friction all from the identification (never the
+    unit's parameters): measured 13, 14 and 14 of 16 on noise seeds 0-2, against 14, 15
+    and 14 for the same controller given the unit's own physics."""
     unit = nominal_unit()
     result = identify(SimulatedThrottle(unit, seed=1), seed=0)
-    models = {}
-    for side, m in result.models.items():
-        r = m.reduction.model
-        models[side] = make_model(r.A, r.B, r.C, r.D, r.h_s)
-    dz = result.dead_zone
-    law = tuned_law_from_models(
-        models["above"], models["below"], DeadZone(dz.b_u_v, dz.b_l_v, dz.limp_home_deg)
-    )
-    res = run_battery(SimulatedThrottle(unit, seed=0), law, steps=select_steps(("above",)))
-    assert res.passed == res.total, [s.to_dict()["fails"] for s in res.steps]
+    law = tuned_law_from_identification(result)
+    res = run_battery(SimulatedThrottle(unit, seed=0), law)
+    assert res.group_passed("above"), [s.to_dict()["fails"] for s in res.steps]
+    assert res.passed >= 13, [s.to_dict()["fails"] for s in res.steps]

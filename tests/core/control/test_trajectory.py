@@ -14,7 +14,7 @@ from core.control.trajectory import (
     trajectory_bandwidth,
     trajectory_matrices,
 )
-from core.plant import nominal_unit
+from core.plant import nominal_unit, resolve_unit
 from core.plant.linearize import linearize_discrete
 from hardware.simulated import SimulatedThrottle
 
@@ -100,27 +100,38 @@ def test_the_inverse_drives_a_frictionless_plate_along_the_trajectory(
     assert drv.true_angle_deg == pytest.approx(end, abs=0.05)
 
 
-def test_physical_models_give_back_the_units_physics():
-    unit = nominal_unit()
+def test_fitting_to_a_units_models_gives_back_its_physics():
+    """Given R and L, the fit to a spread unit's linearisations above and below recovers
+    its inertia, motor constant and per-side stiffness and damping, from a start at the
+    nominal unit (the spread moves the springs' gains by up to ±20 %)."""
+    unit = resolve_unit("spread:0:3")
     a = linearize_discrete(unit, unit.limp_home_deg + 2.5, 1e-3)
     b = linearize_discrete(unit, unit.limp_home_deg - 2.5, 1e-3)
-    inv = InverseModel.from_physical_models(a.A, b.A, a.B, 1e-3, 0.03, 0.2, 0.4)
+    start = InverseModel.from_unit(nominal_unit())
+    inv = InverseModel.fit_to_models(
+        (a.A, a.B, a.C), (b.A, b.B, b.C), 1e-3, unit.resistance_ohm, unit.inductance_h,
+        start, 0.03, 0.2,
+    )  # fmt: skip
     ref = InverseModel.from_unit(unit)
     for name in (
         "inertia_kgm2",
         "torque_constant_nm_per_a",
-        "resistance_ohm",
-        "inductance_h",
         "damping_above_nms",
         "damping_below_nms",
     ):
-        assert getattr(inv, name) == pytest.approx(getattr(ref, name), rel=1e-5), name
-    # the linear springs' slope is the unit's map near limp-home
-    slope_above = inv.rise_above_v[1] / inv.rise_above_deg[1]
-    ref_slope = (ref.rise_above_v[2] - ref.rise_above_v[1]) / (
-        ref.rise_above_deg[2] - ref.rise_above_deg[1]
-    )
-    assert slope_above == pytest.approx(ref_slope, rel=1e-3)
+        assert getattr(inv, name) == pytest.approx(getattr(ref, name), rel=1e-4), name
+
+    # the linear springs' slopes are the unit's maps near limp-home, not the start's
+    def slope(m, side):
+        offs, volts = (
+            (m.rise_above_deg, m.rise_above_v) if side == "above"
+            else (m.rise_below_deg, m.rise_below_v)
+        )  # fmt: skip
+        return (volts[1] - volts[0]) / (offs[1] - offs[0])
+
+    for side in ("above", "below"):
+        assert slope(inv, side) == pytest.approx(slope(ref, side), rel=1e-3)
+        assert slope(start, side) != pytest.approx(slope(ref, side), rel=0.02)
 
 
 def test_a_trajectory_law_needs_an_inverse_and_valid_settings():
