@@ -247,6 +247,42 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     await page.getByTestId("loop-below").waitFor();
     await page.waitForTimeout(400);
     await screenshot("design");
+
+    // the weight editor: a bad weight is refused next to its field, nothing is sent
+    const designCard = page.locator(".card", { hasText: "Controller design" });
+    await page.getByTestId("weight-editor").waitFor();
+    assert.match(await page.getByTestId("weights-preset").inputValue(), /^run:\d+$/); // prefilled from the shown design
+    const q2 = page.getByTestId("weight-above-controller-Q2");
+    const q2Before = await q2.inputValue();
+    assert.ok(Number(q2Before) > 0, `Q2 prefilled: "${q2Before}"`);
+    const polesBefore = await page.getByTestId("poles-above").textContent();
+    const observerBefore = await page.getByTestId("observer-poles-above").textContent();
+    const firstRun = await designCard.locator("[data-testid=job] span").first().textContent();
+    await page.getByTestId("weight-below-observer-R2").fill("0");
+    await designCard.getByTestId("job-start").click();
+    await page.getByTestId("weight-below-observer-R2-error").filter({ hasText: "R2 must be > 0" }).waitFor();
+    assert.equal(await designCard.locator("[data-testid=job] span").first().textContent(), firstRun, "an invalid form started a job");
+    // the preset restores it; then one weight edited: Q2 above divided by 5
+    await page.getByTestId("weights-preset").selectOption({ label: "preset: thesis" });
+    assert.equal(await page.getByTestId("weight-below-observer-R2-error").count(), 0);
+    await q2.fill(String(Number(q2Before) / 5));
+    await designCard.getByTestId("job-start").click();
+    await until("the new design", async () => {
+      const s = await designCard.getByTestId("job-status").textContent();
+      if (s === "failed") throw new Error(await designCard.textContent());
+      const head = await designCard.locator("[data-testid=job] span").first().textContent();
+      return s === "done" && head !== firstRun && (await page.getByTestId("compare-above").count()) > 0;
+    }, 60000);
+    await page.getByTestId("compare-above").filter({ hasText: "previous #" }).waitFor();
+    const polesAfter = await page.getByTestId("poles-above").textContent();
+    assert.notEqual(polesAfter, polesBefore, "the closed-loop poles above did not change");
+    // the controller weight moved only the controller's poles; the observer's stay
+    assert.equal(await page.getByTestId("observer-poles-above").textContent(), observerBefore);
+    assert.match(await page.getByTestId("weights-changed-above").textContent(), new RegExp(`Q2 ${q2Before} → ${Number(q2Before) / 5}`));
+    console.log(`design: Q2 above ${q2Before} → ${Number(q2Before) / 5}; poles above ${polesBefore} → ${polesAfter}`);
+    await page.getByTestId("nyquist-above").waitFor();
+    await page.waitForTimeout(500);
+    await screenshot("design-weights-edited");
     await go("analysis");
     await page.getByTestId("nyquist-limit-cycle").waitFor();
     assert.ok((await page.getByTestId("predicted-cycles").locator("tbody tr").count()) >= 1);

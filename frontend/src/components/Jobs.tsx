@@ -46,17 +46,18 @@ function flat(schema: JsonSchema): JsonSchema {
 }
 
 /** A form for a kind's inputs, from its JSON schema; values are sent as typed JSON. */
-function InputsForm({ kind, values, onChange, fixed }: {
+function InputsForm({ kind, values, onChange, fixed, hidden }: {
   kind: JobKind;
   values: Record<string, unknown>;
   onChange(v: Record<string, unknown>): void;
   fixed?: Record<string, unknown>;
+  hidden?: string[];
 }) {
   const props = kind.inputs_schema.properties ?? {};
   return (
     <div className="row wrap">
       {Object.entries(props)
-        .filter(([name]) => !(fixed && name in fixed))
+        .filter(([name]) => !(fixed && name in fixed) && !hidden?.includes(name))
         .map(([name, raw]) => {
           const s = flat(raw);
           const v = values[name];
@@ -114,20 +115,36 @@ function InputsForm({ kind, values, onChange, fixed }: {
 
 /**
  * Start a job of one of `kindNames` on the unit, follow its progress, cancel it, show its
- * result via `render`, and propose it as a parameter set.
+ * result via `render` (with the previous done run of the panel, for comparison), and
+ * propose it as a parameter set.
+ *
+ * A page with its own editor for some inputs passes `editor` (shown above the buttons),
+ * `hidden` (those inputs' names), `collect` (their values, or null when the editor's
+ * validation failed: nothing is sent), and `claimsError` for the API errors it shows next
+ * to its own fields (`onError` hears every start error, `onRun` every run update).
  */
-export function JobPanel({ unit, kindNames, title, fixed, render, onDone }: {
+export function JobPanel({
+  unit, kindNames, title, fixed, render, onDone, hidden, editor, collect, claimsError, onError, onRun, startLabel,
+}: {
   unit: Unit | null;
   kindNames: string[];
   title: string;
   fixed?: Record<string, unknown>;
-  render?: (run: Run) => ReactNode;
+  render?: (run: Run, previous: Run | null) => ReactNode;
   onDone?: (run: Run) => void;
+  hidden?: string[];
+  editor?: ReactNode;
+  collect?: () => Record<string, unknown> | null;
+  claimsError?: (message: string) => boolean;
+  onError?: (message: string | null) => void;
+  onRun?: (run: Run | null, previous: Run | null) => void;
+  startLabel?: string;
 }) {
   const { available, kinds, error } = useJobKinds();
   const [kindName, setKindName] = useState<string | null>(null);
   const [inputs, setInputs] = useState<Record<string, unknown>>({});
   const [run, setRun] = useState<Run | null>(null);
+  const [previous, setPrevious] = useState<Run | null>(null);
   const [errors, setErrors] = useState<Record<string, string | null>>({});
   const [proposed, setProposed] = useState<string | null>(null);
   const timer = useRef<ReturnType<typeof setInterval> | undefined>(undefined);
@@ -151,12 +168,15 @@ export function JobPanel({ unit, kindNames, title, fixed, render, onDone }: {
   }, [onDone]);
 
   useEffect(() => () => clearInterval(timer.current), []);
+  useEffect(() => onRun?.(run, previous), [run, previous, onRun]);
 
   // Show the unit's latest job of these kinds when the page opens.
   useEffect(() => {
     if (!unit || !available) return;
     must(api.GET("/api/runs", { params: { query: { unit_id: unit.id } } })).then((list) => {
-      const latest = list.find((r) => kindNames.includes(r.kind));
+      const mine = list.filter((r) => kindNames.includes(r.kind));
+      const latest = mine[0];
+      setPrevious(mine.find((r) => r.id !== latest?.id && r.status === "done") ?? null);
       if (latest) {
         setRun(latest);
         if (["queued", "running"].includes(latest.status)) follow(latest.id);
@@ -175,13 +195,19 @@ export function JobPanel({ unit, kindNames, title, fixed, render, onDone }: {
     if (!kind || !unit) return;
     setErrors({});
     setProposed(null);
+    onError?.(null);
+    const own = collect ? collect() : {};
+    if (own === null) return; // the editor shows what is wrong
     try {
-      const body = { kind: kind.name, inputs: { ...inputs, ...fixed } };
+      const body = { kind: kind.name, inputs: { ...inputs, ...own, ...fixed } };
       const r = await rawJson<Run>("POST", `/api/units/${unit.id}/jobs`, body);
+      if (run?.status === "done") setPrevious(run);
       setRun(r);
       follow(r.id);
     } catch (e) {
-      setErrors({ start: (e as Error).message });
+      const message = (e as Error).message;
+      onError?.(message);
+      setErrors({ start: claimsError?.(message) ? null : message });
     }
   }
   async function cancel() {
@@ -220,10 +246,11 @@ export function JobPanel({ unit, kindNames, title, fixed, render, onDone }: {
             )}
             <span className="muted">{kind.summary} <i>({kind.target})</i></span>
           </div>
-          <InputsForm kind={kind} values={inputs} onChange={setInputs} fixed={fixed} />
+          <InputsForm kind={kind} values={inputs} onChange={setInputs} fixed={fixed} hidden={hidden} />
+          {editor}
           <div className="row">
             <RoleButton action="run.create" onClick={start} reason={busy ? "a job is running on this unit" : null} data-testid="job-start">
-              Start {kind.name}
+              {startLabel ?? `Start ${kind.name}`}
             </RoleButton>
             <RoleButton action="run.cancel" className="danger" onClick={cancel} reason={busy ? null : "nothing is running"} data-testid="job-cancel">
               Cancel
@@ -240,10 +267,11 @@ export function JobPanel({ unit, kindNames, title, fixed, render, onDone }: {
             </span>
             <div className="grow"><Progress percent={run.status === "done" ? 100 : run.progress_percent} /></div>
           </div>
-          {run.error && <ErrorNote error={run.error} />}
+          {run.error && !claimsError?.(run.error) && <ErrorNote error={run.error} />}
+          {run.error && claimsError?.(run.error) && <span className="muted small">failed: the message is shown at the control it concerns</span>}
           {run.status === "done" && (
             <>
-              {render?.(run)}
+              {render?.(run, previous?.id !== run.id ? previous : null)}
               {run.result && (
                 <div className="row">
                   <RoleButton action="parameter_set.propose" onClick={propose} data-testid="job-propose">

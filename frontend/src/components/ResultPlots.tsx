@@ -156,30 +156,69 @@ export interface LoopResponse {
   loop_im: Num[];
 }
 
-export function LoopCharts({ loop, side }: { loop: LoopResponse; side: string }) {
-  const mag = linePlot(`Loop ${side}: magnitude [dB]`, "ω [rad/s]", "[dB]", [
-    { label: "|L|", stroke: COLORS[0], width: 2 },
-    { label: "|S|", stroke: COLORS[3] },
-    { label: "|T|", stroke: COLORS[2] },
-  ], true);
-  const ph = linePlot(`Loop ${side}: phase of L [°]`, "ω [rad/s]", "∠L [°]", [{ label: "∠L", stroke: COLORS[1], width: 2 }], true);
+const PREV = "#9aa4b2";
+
+/** Two curves' data on one x axis (the same grid as is; else merged, gaps spanned). */
+function onOneX(a: { x: Num[]; ys: Num[][] }, b?: { x: Num[]; ys: Num[][] }): Num[][] {
+  if (!b) return [a.x, ...a.ys];
+  const same = a.x.length === b.x.length && a.x.every((v, i) => v === b.x[i]);
+  return same ? [a.x, ...a.ys, ...b.ys] : mergeOnX(a, b);
+}
+
+/**
+ * The loop's Bode (|L|, |S|, |T|, ∠L) and Nyquist; with `previous`, the previous design's
+ * |L|, |S|, ∠L and Nyquist drawn grey and dashed in the same axes.
+ */
+export function LoopCharts({ loop, side, previous, labels }: {
+  loop: LoopResponse;
+  side: string;
+  previous?: LoopResponse | null;
+  labels?: { now: string; previous: string };
+}) {
+  const now = labels && previous ? ` ${labels.now}` : "";
+  const was = labels?.previous ?? "previous";
+  const magLines: Line[] = [
+    { label: `|L|${now}`, stroke: COLORS[0], width: 2 },
+    { label: `|S|${now}`, stroke: COLORS[3] },
+    { label: `|T|${now}`, stroke: COLORS[2] },
+  ];
+  const phLines: Line[] = [{ label: `∠L${now}`, stroke: COLORS[1], width: 2 }];
+  if (previous) {
+    magLines.push({ label: `|L| ${was}`, stroke: PREV, dash: [5, 4], width: 1.5 }, { label: `|S| ${was}`, stroke: "#f0a3a3", dash: [5, 4], width: 1 });
+    phLines.push({ label: `∠L ${was}`, stroke: PREV, dash: [5, 4], width: 1.5 });
+  }
+  const mag = linePlot(`Loop ${side}: magnitude [dB]`, "ω [rad/s]", "[dB]", magLines, true);
+  const ph = linePlot(`Loop ${side}: phase of L [°]`, "ω [rad/s]", "∠L [°]", phLines, true);
+  const magData = onOneX(
+    { x: loop.omega_rad_s, ys: [loop.loop_db, loop.sensitivity_db, loop.complementary_db] },
+    previous ? { x: previous.omega_rad_s, ys: [previous.loop_db, previous.sensitivity_db] } : undefined,
+  );
+  const phData = onOneX(
+    { x: loop.omega_rad_s, ys: [loop.loop_phase_deg] },
+    previous ? { x: previous.omega_rad_s, ys: [previous.loop_phase_deg] } : undefined,
+  );
   const n = finitePairs(loop.loop_re, loop.loop_im);
+  const p = previous ? finitePairs(previous.loop_re, previous.loop_im) : null;
   const win = nyquistWindow(n.x, n.y);
   const circle = Array.from({ length: 73 }, (_, k) => (k * 5 * Math.PI) / 180);
+  const series: XYSeries[] = [
+    { label: `L(e^{jωh})${now}`, x: n.x, y: n.y, stroke: COLORS[0], width: 2 },
+    { label: "ω < 0", x: n.x, y: n.y.map((v) => -v), stroke: COLORS[0], width: 1, dash: [3, 3] },
+  ];
+  if (p) series.push({ label: `L ${was}`, x: p.x, y: p.y, stroke: PREV, width: 1.5, dash: [6, 4] });
+  series.push(
+    { label: "unit circle about −1", x: circle.map((a) => -1 + Math.cos(a)), y: circle.map((a) => Math.sin(a)), stroke: "#4b5563", width: 1, dash: [2, 4] },
+    { label: "−1", x: [-1], y: [0], stroke: COLORS[3], points: true },
+  );
   return (
     <div className="grid3" data-testid={`loop-${side}`}>
       <div>
-        <Plot options={mag} data={[loop.omega_rad_s, loop.loop_db, loop.sensitivity_db, loop.complementary_db] as AlignedData} height={230} />
-        <Plot options={ph} data={[loop.omega_rad_s, loop.loop_phase_deg] as AlignedData} height={230} />
+        <Plot options={mag} data={magData as AlignedData} height={230} />
+        <Plot options={ph} data={phData as AlignedData} height={230} />
       </div>
       <XYPlot
         title={`Nyquist of L (${side}); dashed: ω < 0`}
-        series={[
-          { label: "L(e^{jωh})", x: n.x, y: n.y, stroke: COLORS[0], width: 2 },
-          { label: "ω < 0", x: n.x, y: n.y.map((v) => -v), stroke: COLORS[0], width: 1, dash: [3, 3] },
-          { label: "unit circle about −1", x: circle.map((a) => -1 + Math.cos(a)), y: circle.map((a) => Math.sin(a)), stroke: "#4b5563", width: 1, dash: [2, 4] },
-          { label: "−1", x: [-1], y: [0], stroke: COLORS[3], points: true },
-        ]}
+        series={series}
         xLabel="Re"
         yLabel="Im"
         xRange={win.x}

@@ -6,6 +6,11 @@ export const ANGLE_MIN_DEG = -0.5;
 export const ANGLE_MAX_DEG = 90;
 export const VOLTAGE_LIMIT_V = 12;
 
+/** A finite number (any sign). */
+export function checkNumber(text: string, what: string): Checked<number> {
+  return parseNumber(text, what);
+}
+
 function parseNumber(text: string, what: string): Checked<number> {
   const t = text.trim();
   if (t === "") return { ok: false, error: `${what} is required` };
