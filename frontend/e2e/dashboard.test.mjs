@@ -261,6 +261,7 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     await page.getByTestId("weight-below-observer-R2").fill("0");
     await designCard.getByTestId("job-start").click();
     await page.getByTestId("weight-below-observer-R2-error").filter({ hasText: "R2 must be > 0" }).waitFor();
+    await page.getByTestId("weights-below").screenshot({ path: join(ARTIFACTS, "design-weight-invalid.png") });
     assert.equal(await designCard.locator("[data-testid=job] span").first().textContent(), firstRun, "an invalid form started a job");
     // the preset restores it; then one weight edited: Q2 above divided by 5
     await page.getByTestId("weights-preset").selectOption({ label: "preset: thesis" });

@@ -152,6 +152,14 @@ const FIGURES: [string, string][] = [
   ["peak_complementary_db", "peak |T| [dB]"],
 ];
 
+/** The change of a figure: "=" when equal to print precision, else the signed difference (3 digits). */
+function Delta({ now, was }: { now: number | null; was: number | null }) {
+  if (now == null || was == null) return <td className="muted">—</td>;
+  const d = now - was;
+  if (Math.abs(d) <= 5e-6 * Math.max(Math.abs(now), Math.abs(was), 1e-12)) return <td className="muted">=</td>;
+  return <td className="delta">{`${d > 0 ? "+" : "−"}${Number(Math.abs(d).toPrecision(3))}`}</td>;
+}
+
 /** The figures of this design beside the previous one's, with the change. */
 function Comparison({ now, was, ids, side }: {
   now: Record<string, any>;
@@ -179,7 +187,7 @@ function Comparison({ now, was, ids, side }: {
             <th>{label}</th>
             {was && <td className="prev">{fmt(w)}</td>}
             <td>{fmt(n)}</td>
-            {was && <td className="delta">{n != null && w != null ? `${n - w >= 0 ? "+" : "−"}${fmt(Math.abs(n - w), 3)}` : "—"}</td>}
+            {was && <Delta now={n} was={w} />}
           </tr>
         ))}
         <tr>
@@ -240,7 +248,7 @@ function DesignResult({ run, previous }: { run: Run; previous: Run | null }) {
         return (
           <div key={side}>
             <h3>{side} the dead-zone</h3>
-            <div className="grid2">
+            <div className="grid-compare">
               <Comparison now={now} was={was} ids={{ now: run.id, was: previous?.id ?? null }} side={side} />
               <div>
                 <Weights w={weights[side]?.weights} />
