@@ -1,7 +1,7 @@
 // End-to-end: the built dashboard served by a real backend (temporary SQLite, simulated
 // unit), driven in Debian's headless chromium through playwright-core.
 import assert from "node:assert/strict";
-import { mkdirSync, readFileSync } from "node:fs";
+import { mkdirSync, readFileSync, rmSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { after, before, test } from "node:test";
 import { fileURLToPath } from "node:url";
@@ -13,6 +13,8 @@ const BIN = process.env.THROTTLELAB_BIN ?? join(here, "../../.venv/bin/throttlel
 const ARTIFACTS = process.env.ARTIFACTS ?? join(here, "../../test-artifacts/frontend");
 const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
 const SERIAL = "E2E-0001";
+// a fresh folder per run: screenshots numbered by an earlier run must not linger
+rmSync(ARTIFACTS, { recursive: true, force: true });
 mkdirSync(ARTIFACTS, { recursive: true });
 
 let backend;
