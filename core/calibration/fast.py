@@ -12,12 +12,14 @@ inertia, ``D`` the damping and ``F`` the kinetic friction,
 
     R·i = (b + y/K) + (R/K_m)·(J·α + D·ω + F·sign ω),
 
-so the eq. 5.1 line ``b + y/K`` is the regression of ``R·i`` on ``[1, y, ω, sign ω, α]``
-per side over the ramps' moving samples (turnarounds, where the plate reverses, and
-stuck samples are left out; ``ω`` and ``α`` are Savitzky–Golay derivatives of the
-angle). Moving both ways separates Coulomb friction and damping from the edge; the
-triangle's even coverage makes the line the least-squares line of the static map over
-the range covered, which is how the truth is defined.
+so the eq. 5.1 line ``b + y/K`` comes out of a regression of ``R·i`` on
+``[1, y, ω, sign ω, α]`` per side. The speed and acceleration are not differentiated
+from the noisy angle: each row is the balance multiplied by a modulating function ``φ``
+(zero with its slope at both ends of a short window) and integrated, so that by parts
+``∫φω = −∫φ'y`` and ``∫φα = ∫φ''y`` (:func:`analyse_sweep`). Windows lie where the plate
+moves one way on the side's own spring (turnarounds, where the plate sticks and static
+friction is undetermined, are left out). Moving both ways separates Coulomb friction
+and damping from the edge.
 
 ``R`` comes from the same record: over one sample with the voltage ``u`` held, the
 armature gives exactly ``i[k+1] = a·i[k] + (1 − a)/R·(u[k] − K_m·ω̄[k])``, a linear
@@ -201,47 +203,101 @@ def resistance_from_trace(trace: Trace, current_limit_a: float = 4.9) -> float:
     return float((1 - a) / c)
 
 
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) of the contiguous True runs of a boolean array."""
+    d = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(), strict=True))
+
+
+def modulating_functions(m: int, h_s: float, power: int = 4) -> np.ndarray:
+    """``φ = sin^p(π t/T)`` on ``m + 1`` samples over ``T = m·h`` and its first two
+    derivatives [1/s, 1/s²], shape (3, m + 1). ``φ`` and ``φ'`` vanish at both ends."""
+    if m < 2 or power < 3:
+        raise ValueError(f"need m ≥ 2 and power ≥ 3, got m={m}, power={power}")
+    x = np.pi * np.arange(m + 1) / m
+    s, c, g = np.sin(x), np.cos(x), np.pi / (m * h_s)
+    phi = s**power
+    d1 = power * s ** (power - 1) * c * g
+    d2 = (power * (power - 1) * s ** (power - 2) * c**2 - power * s**power) * g**2
+    return np.vstack([phi, d1, d2])
+
+
 def analyse_sweep(
     trace: Trace,
     experiment: SweepExperiment,
     scaling: SensorScaling,
     *,
-    window: int = 9,
-    moving_deg_s: float = 5.0,
-    inertia: bool = True,
+    window: int = 24,
+    stride: int = 4,
+    min_window: int = 12,
+    edge_deg: float = 0.7,
+    moving_deg_s: float = 10.0,
+    smooth: int = 15,
 ) -> tuple[list[SideResult], float]:
-    """The per-side regression of the module docstring.
+    """The per-side torque balance of the module docstring, by modulating functions.
+
+    Multiplying ``R·i = b + y/K + c_D·ω + c_F·sign ω + c_J·α`` by a window ``φ`` that
+    vanishes with its slope at both ends and integrating by parts moves the derivatives
+    onto ``φ``: ``∫φω = −∫φ'y`` and ``∫φα = ∫φ''y``, so no derivative of the noisy angle
+    is taken and each window's row averages the noise. Windows (``window`` samples,
+    shorter down to ``min_window`` for short runs, every ``stride``) lie inside runs where
+    the plate moves one way (smoothed speed above ``moving_deg_s``, so no stuck sample
+    with its undetermined static friction) on the side's own spring, ``edge_deg`` beyond
+    limp-home. One least-squares fit of the rows per side.
 
     Returns the side results and the limp-home angle [deg] (mean of the rest samples).
     """
     n = trace.sensor1_v.shape[0]
     if n != experiment.samples:
         raise CalibrationError(f"the sweep record has {n} of {experiment.samples} samples")
+    h = trace.h_s
     angle = np.asarray(scaling.angle_deg(trace.sensor1_v), dtype=float)
     rest = max(1, experiment.plan.rest_samples)
     th0 = float(np.mean(angle[:rest]))
     fixed = Trace(angle, trace.sensor1_v, trace.sensor2_v, trace.current_a, trace.voltage_v)
     r_ohm = resistance_from_trace(fixed)
-    ys = savgol_filter(angle, window, 2)
-    w = np.radians(savgol_filter(angle, window, 2, deriv=1, delta=trace.h_s))
-    acc = np.radians(savgol_filter(angle, window, 2, deriv=2, delta=trace.h_s))
-    side_idx, usable = experiment.labels()
+    y = angle - th0
+    ys = savgol_filter(y, smooth, 2)
+    w = savgol_filter(angle, smooth, 2, deriv=1, delta=h)
+    ri = r_ohm * trace.current_a
+    side_idx, _ = experiment.labels()
+    rad = math.pi / 180.0
     out = []
     for j, side in enumerate(experiment.sides):
-        mask = usable & (side_idx == j) & (np.abs(w) > np.radians(moving_deg_s))
-        if mask.sum() < 20:
-            raise CalibrationError(f"the {side} sweep has {mask.sum()} moving samples")
-        yy = ys[mask] - th0
-        sg = np.sign(w[mask])
-        if min((sg > 0).sum(), (sg < 0).sum()) < 5:
-            raise CalibrationError(f"the {side} sweep did not move both ways")
-        cols = [np.ones_like(yy), yy, w[mask], sg] + ([acc[mask]] if inertia else [])
-        A = np.column_stack(cols)
-        coef, *_ = np.linalg.lstsq(A, r_ohm * trace.current_a[mask], rcond=None)
+        inside = ys > edge_deg if side == "upper" else ys < -edge_deg
+        rows: list[list[float]] = []
+        rhs: list[float] = []
+        lo, hi, ways = math.inf, -math.inf, set()
+        for sg in (1.0, -1.0):
+            for a, b in _runs((side_idx == j) & inside & (sg * w > moving_deg_s)):
+                m = min(window, b - a - 1)
+                if m < min_window:
+                    continue
+                phi, d1, d2 = modulating_functions(m, h)
+                ways.add(sg)
+                for k0 in range(a, b - m, stride):
+                    seg = slice(k0, k0 + m + 1)
+                    yy = y[seg]
+                    s0 = float(phi.sum()) * h
+                    rows.append(
+                        [
+                            s0,
+                            float(phi @ yy) * h,
+                            -float(d1 @ yy) * h * rad,
+                            sg * s0,
+                            float(d2 @ yy) * h * rad,
+                        ]
+                    )
+                    rhs.append(float(phi @ ri[seg]) * h)
+                    lo, hi = min(lo, float(angle[seg].min())), max(hi, float(angle[seg].max()))
+        if len(rows) < 8 or len(ways) < 2:
+            raise CalibrationError(
+                f"the {side} sweep has {len(rows)} moving windows ({len(ways)} directions)"
+            )
+        coef, *_ = np.linalg.lstsq(np.asarray(rows), np.asarray(rhs), rcond=None)
         if not coef[1] > 0:
             raise CalibrationError(
                 f"the {side} sweep gives a non-positive slope {coef[1]:.4g} V/deg"
             )
-        rng = (float(ys[mask].min()), float(ys[mask].max()))
-        out.append(SideResult(side, float(1.0 / coef[1]), float(coef[0]), rng))
+        out.append(SideResult(side, float(1.0 / coef[1]), float(coef[0]), (lo, hi)))
     return out, th0
