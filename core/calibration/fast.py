@@ -19,7 +19,8 @@ from the noisy angle: each row is the balance multiplied by a modulating functio
 ``∫φω = −∫φ'y`` and ``∫φα = ∫φ''y`` (:func:`analyse_sweep`). Windows lie where the plate
 moves one way on the side's own spring (turnarounds, where the plate sticks and static
 friction is undetermined, are left out). Moving both ways separates Coulomb friction
-and damping from the edge.
+and damping from the edge; the inertia term ``J·R/K_m`` is one unknown shared by both
+sides (one plate, one motor), and the current is moved to the angle's sampling instant.
 
 ``R`` comes from the same record: over one sample with the voltage ``u`` held, the
 armature gives exactly ``i[k+1] = a·i[k] + (1 − a)/R·(u[k] − K_m·ω̄[k])``, a linear
@@ -60,6 +61,7 @@ class SweepPlan:
     approach_samples : reference ramp from where the plate is to the range's start
     ramp_samples, ramps : length of one constant-speed ramp and ramps per side
     settle_samples : samples after each turnaround left out of the regression
+    lower_ramp_samples : ramp length on the lower side (None: ``ramp_samples``)
     lower_gains, upper_gains : PD gains (k_p [V/deg], k_d [V·s/deg])
     current_gain_ohm : inner current loop gain [V/A]
     nominal_resistance_ohm : data-sheet armature resistance for the current loop [Ω]
@@ -67,6 +69,7 @@ class SweepPlan:
     blend_samples : moving-average length that rounds the triangle's corners
     feed_forward : the loop's data-sheet dynamics (see the field's comment)
     derivative_tau_s : the loop's speed filter time constant [s]
+    sensor_delay_s : data-sheet delay of the angle reading behind the current [s]
     """
 
     lower_range_deg: tuple[float, float] = (-3.2, -1.0)
@@ -75,10 +78,11 @@ class SweepPlan:
     approach_samples: int = 15
     ramp_samples: int = 50
     ramps: int = 2
+    lower_ramp_samples: int | None = None
     settle_samples: int = 10
     lower_gains: tuple[float, float] = (0.5, 0.004)
     upper_gains: tuple[float, float] = (0.15, 0.002)
-    current_gain_ohm: float = 15.0
+    current_gain_ohm: float = 20.0
     nominal_resistance_ohm: float = 2.2
     nominal_scale_deg_per_v: float = 4.92
     blend_samples: int = 6
@@ -86,6 +90,9 @@ class SweepPlan:
     #: [V per rad/s²], damping above/below [V per rad/s], kinetic friction above/below [V]
     feed_forward: tuple[float, float, float, float, float] = (9.4e-4, 0.037, 0.134, 0.034, 0.22)
     derivative_tau_s: float = 0.002
+    #: data-sheet timing of the sensor chain (not an estimate): the angle is sampled this
+    #: long before the current of the same sample [s]
+    sensor_delay_s: float = 3e-4
     h_s: float = 1e-3
 
     def references(self, sides: tuple[str, ...]) -> list[tuple[str, float, float, float, int]]:
@@ -107,11 +114,14 @@ class SweepPlan:
             side_of += [side] * self.approach_samples
             phase += [APPROACH] * self.approach_samples
             a, b = near, far
+            n_ramp = self.ramp_samples
+            if side == "lower" and self.lower_ramp_samples is not None:
+                n_ramp = self.lower_ramp_samples
             for _ in range(self.ramps):
-                pos += list(np.linspace(a, b, self.ramp_samples + 1)[1:])
+                pos += list(np.linspace(a, b, n_ramp + 1)[1:])
                 a, b = b, a
-            side_of += [side] * (self.ramps * self.ramp_samples)
-            phase += [RAMP] * (self.ramps * self.ramp_samples)
+            side_of += [side] * (self.ramps * n_ramp)
+            phase += [RAMP] * (self.ramps * n_ramp)
             here = a
         m = max(1, self.blend_samples)
         padded = np.concatenate([np.full(m - 1, pos[0]), pos])
@@ -222,6 +232,48 @@ def modulating_functions(m: int, h_s: float, power: int = 4) -> np.ndarray:
     return np.vstack([phi, d1, d2])
 
 
+def _side_rows(
+    y: np.ndarray,
+    ri: np.ndarray,
+    mask: np.ndarray,
+    speed: np.ndarray,
+    h_s: float,
+    window: int,
+    min_window: int,
+    stride: int,
+    moving_deg_s: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float], int]:
+    """One side's modulating-function rows (see :func:`analyse_sweep`).
+
+    Returns the regressors per window ``[∫φ, ∫φy, ∫φω, ∫φ·sign ω, ∫φα]`` (shape (w, 5)),
+    ``∫φ·R·i`` and ``∫φ·Δ(R·i)/h`` (the current's slope, for the time alignment), the
+    angle range [deg from limp-home] and the number of directions seen.
+    """
+    rad = math.pi / 180.0
+    rows, rhs, slope = [], [], []
+    lo, hi, ways = math.inf, -math.inf, set()
+    d_ri = np.diff(ri, prepend=ri[0]) / h_s
+    for sg in (1.0, -1.0):
+        for a, b in _runs(mask & (sg * speed > moving_deg_s)):
+            m = min(window, b - a - 1)
+            if m < min_window:
+                continue
+            phi, d1, d2 = modulating_functions(m, h_s)
+            ways.add(sg)
+            for k0 in range(a, b - m, stride):
+                seg = slice(k0, k0 + m + 1)
+                yy = y[seg]
+                s0 = float(phi.sum()) * h_s
+                rows.append(
+                    [s0, float(phi @ yy) * h_s, -float(d1 @ yy) * h_s * rad, sg * s0,
+                     float(d2 @ yy) * h_s * rad]
+                )  # fmt: skip
+                rhs.append(float(phi @ ri[seg]) * h_s)
+                slope.append(float(phi @ d_ri[seg]) * h_s)
+                lo, hi = min(lo, float(yy.min())), max(hi, float(yy.max()))
+    return np.asarray(rows), np.asarray(rhs), np.asarray(slope), (lo, hi), len(ways)
+
+
 def analyse_sweep(
     trace: Trace,
     experiment: SweepExperiment,
@@ -233,6 +285,7 @@ def analyse_sweep(
     edge_deg: float = 0.7,
     moving_deg_s: float = 10.0,
     smooth: int = 15,
+    delay_s: float | None = None,
 ) -> tuple[list[SideResult], float]:
     """The per-side torque balance of the module docstring, by modulating functions.
 
@@ -240,16 +293,25 @@ def analyse_sweep(
     vanishes with its slope at both ends and integrating by parts moves the derivatives
     onto ``φ``: ``∫φω = −∫φ'y`` and ``∫φα = ∫φ''y``, so no derivative of the noisy angle
     is taken and each window's row averages the noise. Windows (``window`` samples,
-    shorter down to ``min_window`` for short runs, every ``stride``) lie inside runs where
-    the plate moves one way (smoothed speed above ``moving_deg_s``, so no stuck sample
-    with its undetermined static friction) on the side's own spring, ``edge_deg`` beyond
-    limp-home. One least-squares fit of the rows per side.
+    shorter down to ``min_window`` for short runs, every ``stride``) lie on the ramps
+    where the plate moves one way (smoothed speed above ``moving_deg_s``, so no stuck
+    sample with its undetermined static friction) on the side's own spring, ``edge_deg``
+    beyond limp-home.
+
+    Both sides are one least-squares fit: own ``b, 1/K, c_D, c_F`` per side, and shared
+    the inertia term ``c_J = J·R/K_m`` (one plate, one motor). The current is moved to
+    the angle's instant, ``i − δ·di/dt`` with ``δ`` the sensor chain's delay (``delay_s``,
+    by default the plan's data-sheet figure): on the upper side, where the static
+    change over the range is small beside the dynamic terms, a 0.3 ms misalignment
+    alone moves ``K_u`` by several per cent. (Fitting ``δ`` as a free shared parameter
+    was tried and absorbs other model errors: much worse.)
 
     Returns the side results and the limp-home angle [deg] (mean of the rest samples).
     """
     n = trace.sensor1_v.shape[0]
     if n != experiment.samples:
         raise CalibrationError(f"the sweep record has {n} of {experiment.samples} samples")
+    delay = experiment.plan.sensor_delay_s if delay_s is None else float(delay_s)
     h = trace.h_s
     angle = np.asarray(scaling.angle_deg(trace.sensor1_v), dtype=float)
     rest = max(1, experiment.plan.rest_samples)
@@ -261,43 +323,31 @@ def analyse_sweep(
     w = savgol_filter(angle, smooth, 2, deriv=1, delta=h)
     ri = r_ohm * trace.current_a
     side_idx, _ = experiment.labels()
-    rad = math.pi / 180.0
-    out = []
+    on_ramp = np.array([ref[4] == RAMP for ref in experiment._refs])
+    blocks = []
     for j, side in enumerate(experiment.sides):
         inside = ys > edge_deg if side == "upper" else ys < -edge_deg
-        rows: list[list[float]] = []
-        rhs: list[float] = []
-        lo, hi, ways = math.inf, -math.inf, set()
-        for sg in (1.0, -1.0):
-            for a, b in _runs((side_idx == j) & inside & (sg * w > moving_deg_s)):
-                m = min(window, b - a - 1)
-                if m < min_window:
-                    continue
-                phi, d1, d2 = modulating_functions(m, h)
-                ways.add(sg)
-                for k0 in range(a, b - m, stride):
-                    seg = slice(k0, k0 + m + 1)
-                    yy = y[seg]
-                    s0 = float(phi.sum()) * h
-                    rows.append(
-                        [
-                            s0,
-                            float(phi @ yy) * h,
-                            -float(d1 @ yy) * h * rad,
-                            sg * s0,
-                            float(d2 @ yy) * h * rad,
-                        ]
-                    )
-                    rhs.append(float(phi @ ri[seg]) * h)
-                    lo, hi = min(lo, float(angle[seg].min())), max(hi, float(angle[seg].max()))
-        if len(rows) < 8 or len(ways) < 2:
+        mask = (side_idx == j) & inside & on_ramp
+        A, B, S, rng, ways = _side_rows(y, ri, mask, w, h, window, min_window, stride,
+                                        moving_deg_s)  # fmt: skip
+        if A.shape[0] < 6 or ways < 2:
             raise CalibrationError(
-                f"the {side} sweep has {len(rows)} moving windows ({len(ways)} directions)"
+                f"the {side} sweep has {A.shape[0]} moving windows ({ways} directions)"
             )
-        coef, *_ = np.linalg.lstsq(np.asarray(rows), np.asarray(rhs), rcond=None)
-        if not coef[1] > 0:
-            raise CalibrationError(
-                f"the {side} sweep gives a non-positive slope {coef[1]:.4g} V/deg"
-            )
-        out.append(SideResult(side, float(1.0 / coef[1]), float(coef[0]), (lo, hi)))
+        blocks.append((side, A, B, S, rng))
+    ns = len(blocks)
+    big, rhs = [], []
+    for j, (_, A, B, S, _) in enumerate(blocks):
+        M = np.zeros((A.shape[0], 4 * ns + 1))
+        M[:, 4 * j : 4 * j + 4] = A[:, :4]
+        M[:, 4 * ns] = A[:, 4]
+        rhs.append(B - delay * S)
+        big.append(M)
+    coef, *_ = np.linalg.lstsq(np.vstack(big), np.concatenate(rhs), rcond=None)
+    out = []
+    for j, (side, _, _, _, (lo, hi)) in enumerate(blocks):
+        b_v, slope = coef[4 * j], coef[4 * j + 1]
+        if not slope > 0:
+            raise CalibrationError(f"the {side} sweep gives a non-positive slope {slope:.4g} V/deg")
+        out.append(SideResult(side, float(1.0 / slope), float(b_v), (lo + th0, hi + th0)))
     return out, th0

@@ -8,14 +8,18 @@ from core.calibration import (
     DATASHEET,
     CalibrationMemory,
     ScalingPlan,
+    SensorScaling,
     SideResult,
     SweepExperiment,
     SweepPlan,
+    Trace,
     analyse_scaling,
     analyse_steps,
+    analyse_sweep,
     resistance_from_trace,
     truth_fit,
 )
+from core.calibration.fast import modulating_functions
 from core.plant import nominal_unit, resolve_unit
 from hardware.simulated import SimulatedThrottle
 
@@ -147,3 +151,47 @@ def test_fast_calibration_target_on_the_nominal_unit(method):
     for r in run.side_results:
         K, b = truth_fit(unit, r.range_deg)
         assert r.K == pytest.approx(K, rel=0.05) and r.b_v == pytest.approx(b, rel=0.05)
+
+
+def test_modulating_functions_integrate_by_parts():
+    # φ and φ' vanish at both ends, so Σφ·f' = −Σφ'·f and Σφ·f'' = Σφ''·f for smooth f
+    h, m = 1e-3, 24
+    phi, d1, d2 = modulating_functions(m, h)
+    assert abs(phi[0]) + abs(phi[-1]) + abs(d1[0]) + abs(d1[-1]) < 1e-12
+    t = np.arange(m + 1) * h
+    f, df, ddf = (
+        np.sin(90 * t) + 40 * t**2,
+        90 * np.cos(90 * t) + 80 * t,
+        -8100 * np.sin(90 * t) + 80,
+    )
+    assert (phi @ df) == pytest.approx(-(d1 @ f), rel=2e-3)
+    assert (phi @ ddf) == pytest.approx(d2 @ f, rel=2e-3)
+
+
+def test_sweep_analysis_recovers_an_exact_torque_balance():
+    # a record obeying R·i = b + y/K + c_D·ω + c_F·sign ω + c_J·α exactly on each side
+    # (armature consistent with R) must give back b and K, whatever the dynamic terms
+    plan = SweepPlan(sensor_delay_s=0.0)
+    sweep = SweepExperiment(plan, DATASHEET, ("lower", "upper"))
+    refs = plan.references(("lower", "upper"))
+    th0, h, r_ohm, km, a = 17.5, plan.h_s, 2.3, 0.025, 0.95
+    y = np.array([ref[1] for ref in refs])
+    w = np.radians(np.gradient(y, h))
+    acc = np.gradient(w, h)
+    truth = {"lower": (14.0, -1.2, 0.13, 0.22), "upper": (95.0, 1.05, 0.04, 0.03)}
+    c_j = 9e-4
+    ri = np.zeros_like(y)
+    for side, (K, b, c_d, c_f) in truth.items():
+        k = np.array([ref[0] == side for ref in refs]) & (np.array([ref[4] for ref in refs]) > 0)
+        ri[k] = (b + y / K + c_d * w + c_f * np.sign(w) + c_j * acc)[k]
+    i = ri / r_ohm
+    w_mean = np.radians(np.diff(y)) / h
+    u = np.append(r_ohm * (i[1:] - a * i[:-1]) / (1 - a) + km * w_mean, 0.0)
+    scaling = SensorScaling(4.92, 0.0, 90.5 / 4.92, (th0 + 0.5) / 4.92, -4.92, 0.0, -1.0)
+    s1 = (y + th0 + 0.5) / 4.92
+    trace = Trace(y + th0, s1, -s1, i, u)
+    results, lh = analyse_sweep(trace, sweep, scaling)
+    assert lh == pytest.approx(th0)
+    for r in results:
+        K, b, _, _ = truth[r.side]
+        assert r.K == pytest.approx(K, rel=0.01) and r.b_v == pytest.approx(b, rel=0.005)
