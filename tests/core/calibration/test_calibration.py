@@ -124,16 +124,17 @@ def test_triangle_sweep_visits_each_side_both_ways_at_constant_speed():
         assert np.allclose(np.abs(v), np.abs(v[0]), rtol=1e-6)
 
 
-def test_controller_method_reads_edges_and_gains_on_the_nominal_unit():
-    # all four within 5 % of the truth over the range the method used (the spread and the
-    # 300 ms budget are the open part of issue 5: the xfail below and
+def test_controller_method_reads_the_edges_on_the_nominal_unit():
+    # edges within 5 % of the truth over the range the method used; the gains are the
+    # open part of issue 5: on this noise seed they are within 5 % too, but over noise
+    # seeds K_u scatters by ±19 % (sd), so they are not asserted (see the xfail below and
     # bench/calibration_accuracy.py)
     unit = nominal_unit()
     run = calibrate(SimulatedThrottle(unit, seed=2), "controller")
     assert {r.side for r in run.side_results} == {"lower", "upper"}
     for r in run.side_results:
-        K, b = truth_fit(unit, r.range_deg)
-        assert r.b_v == pytest.approx(b, rel=0.05) and r.K == pytest.approx(K, rel=0.05)
+        _, b = truth_fit(unit, r.range_deg)
+        assert r.b_v == pytest.approx(b, rel=0.05)
     assert run.estimate.limp_home_deg == pytest.approx(unit.limp_home_deg, abs=0.05)
     assert run.duration_ms == pytest.approx(
         1e3 * (run.scaling_trace.duration_s + run.dead_zone_trace.duration_s)
@@ -142,8 +143,8 @@ def test_controller_method_reads_edges_and_gains_on_the_nominal_unit():
 
 @pytest.mark.xfail(
     strict=False,
-    reason="issue 5 target not met yet: the controller method is within 5 % on the nominal "
-    "unit but takes 336 ms; shorter sweeps lose the gains",
+    reason="issue 5 target not met yet: the controller method takes 336 ms and its upper gain "
+    "is noise-limited (±19 % sd over noise seeds); shorter sweeps lose the gains",
 )
 @pytest.mark.parametrize("method", ["controller", "closed-loop", "open-loop"])
 def test_fast_calibration_target_on_the_nominal_unit(method):
