@@ -7,18 +7,15 @@ runs do not collide); each test gets an empty ``public`` schema.
 
 from __future__ import annotations
 
-import os
-import uuid
 from collections.abc import Iterator
 from dataclasses import dataclass
 
 import pytest
 from sqlalchemy import create_engine, text
-from sqlalchemy.engine import make_url
 
 from app.store import SYSTEM, Actor, Store, open_store, sqlite_url, units, users
+from tests.scratch_pg import PG_URL, scratch_database
 
-PG_URL = os.environ.get("THROTTLELAB_TEST_POSTGRES_URL")
 BACKENDS = [
     "sqlite",
     pytest.param(
@@ -43,17 +40,8 @@ def cheap_password_hashing(monkeypatch: pytest.MonkeyPatch) -> None:
 @pytest.fixture(scope="session")
 def pg_database_url() -> Iterator[str]:
     """A scratch PostgreSQL database for this session."""
-    assert PG_URL
-    admin = create_engine(PG_URL, isolation_level="AUTOCOMMIT")
-    name = f"throttlelab_t_{os.getpid()}_{uuid.uuid4().hex[:8]}"
-    with admin.connect() as conn:
-        conn.execute(text(f'CREATE DATABASE "{name}"'))
-    try:
-        yield make_url(PG_URL).set(database=name).render_as_string(hide_password=False)
-    finally:
-        with admin.connect() as conn:
-            conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
-        admin.dispose()
+    with scratch_database("throttlelab_t") as url:
+        yield url
 
 
 @pytest.fixture(params=BACKENDS)
