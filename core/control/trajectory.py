@@ -295,18 +295,38 @@ def feedforward(
 ) -> tuple[float, float]:
     """Model-inverse voltage along the trajectory, and its preload part [V]."""
     om, al, je = v_deg_s * DEG, a_deg_s2 * DEG, j_deg_s3 * DEG
+    i_d, slope, pre, d, fric, s = _demand(p_deg, om, al, dz, b_u, b_l, p, ua, uv, la, lv)
+    km, r, v0 = p[M_KM], p[M_R], p[M_V0]
+    ds = (1.0 - s * s) / v0 * al
+    # the demand's rate; the spring's part: slope [V/deg] · θ' [deg/s] / R
+    di_d = (p[M_J] * je + d * al) / km + (slope * v_deg_s + fric * ds) / r
+    return p[M_L] * di_d + r * i_d + km * om, pre
+
+
+@njit(cache=True, inline="always")
+def _demand(
+    p_deg: float,
+    om: float,
+    al: float,
+    dz: float,
+    b_u: float,
+    b_l: float,
+    p: np.ndarray,
+    ua: np.ndarray,
+    uv: np.ndarray,
+    la: np.ndarray,
+    lv: np.ndarray,
+) -> tuple[float, float, float, float, float, float]:
+    """Current demand [A] at a trajectory point (speed [rad/s], acceleration [rad/s²]),
+    and what its rate needs: the spring's slope [V/deg], the preload part [V], the side's
+    damping and friction, and the friction's smoothed sign."""
     vs, slope, pre = spring_voltage(p_deg - dz, b_u, b_l, p, ua, uv, la, lv)
-    km, r = p[M_KM], p[M_R]
     above = p_deg >= dz
     d = p[M_DU] if above else p[M_DL]
     fric = p[M_FU] if above else p[M_FL]
-    v0 = p[M_V0]
-    s = math.tanh(om / v0)
-    ds = (1.0 - s * s) / v0 * al
-    # spring torque in current: vs / R; its rate: slope [V/deg] · θ' [deg/s] / R
-    i_d = (p[M_J] * al + d * om) / km + (vs + fric * s) / r
-    di_d = (p[M_J] * je + d * al) / km + (slope * v_deg_s + fric * ds) / r
-    return p[M_L] * di_d + r * i_d + km * om, pre
+    s = math.tanh(om / p[M_V0])
+    i_d = (p[M_J] * al + d * om) / p[M_KM] + (vs + fric * s) / p[M_R]
+    return i_d, slope, pre, d, fric, s
 
 
 @njit(cache=True)
@@ -324,12 +344,7 @@ def current_demand(
     lv: np.ndarray,
 ) -> float:
     """Armature current that moves the ideal plate on the trajectory point [A]."""
-    om, al = v_deg_s * DEG, a_deg_s2 * DEG
-    vs, _, _ = spring_voltage(p_deg - dz, b_u, b_l, p, ua, uv, la, lv)
-    above = p_deg >= dz
-    d = p[M_DU] if above else p[M_DL]
-    fric = p[M_FU] if above else p[M_FL]
-    return (p[M_J] * al + d * om) / p[M_KM] + (vs + fric * math.tanh(om / p[M_V0])) / p[M_R]
+    return _demand(p_deg, v_deg_s * DEG, a_deg_s2 * DEG, dz, b_u, b_l, p, ua, uv, la, lv)[0]
 
 
 @njit(cache=True)
