@@ -102,6 +102,7 @@ def calibrate(
     scaling_plan: ScalingPlan | None = None,
     return_samples: int = 130,
     scaling: SensorScaling | None = None,
+    sweep_plan: SweepPlan | None = None,
 ) -> CalibrationRun:
     """Scaling (unless ``scaling`` is given), then ``method`` on ``sides``.
 
@@ -115,7 +116,7 @@ def calibrate(
     empty = TraceRecorder().trace()
     results: list[SideResult]
     if method == "controller":
-        return _controller(driver, sides, start, plan, scaling)
+        return _controller(driver, sides, start, plan, scaling, sweep_plan or SweepPlan())
     if scaling is None:
         sc_trace = play(driver, plan.experiment())
         scaling = analyse_scaling(sc_trace, plan)
@@ -148,9 +149,10 @@ def _controller(
     start: DeadZoneEstimate,
     plan: ScalingPlan,
     scaling: SensorScaling | None,
+    sweep_plan: SweepPlan,
 ) -> CalibrationRun:
     """The controller method: sweep from limp-home, then the stops (unless ``scaling``)."""
-    sweep = SweepExperiment(SweepPlan(), start, sides)
+    sweep = SweepExperiment(sweep_plan, start, sides)
     trace = play(driver, sweep)
     if scaling is None:
         end_plan = replace(plan, rest_samples=1)

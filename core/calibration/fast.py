@@ -20,13 +20,24 @@ from the noisy angle: each row is the balance multiplied by a modulating functio
 moves one way on the side's own spring (turnarounds, where the plate sticks and static
 friction is undetermined, are left out). Moving both ways separates Coulomb friction
 and damping from the edge; the inertia term ``J·R/K_m`` is one unknown shared by both
-sides (one plate, one motor), and the current is moved to the angle's sampling instant.
+sides (one plate, one motor).
 
-``R`` comes from the same record: over one sample with the voltage ``u`` held, the
-armature gives exactly ``i[k+1] = a·i[k] + (1 − a)/R·(u[k] − K_m·ω̄[k])``, a linear
-regression of the next current on ``[i, u, ω̄]`` with ``ω̄`` the mean speed over the
-sample. Neither needs the unit's parameters: the only prior is the starting estimate
-(memory or data sheet) that places the ranges and feeds the loop.
+The angle in that balance is not the sensor's reading itself but the armature's
+re-reading of it (:mod:`.emf`): over each sample the measured current and the applied
+voltage give the back-EMF exactly, so the angle is the integral of ``u − R·i − L·di/dt``
+scaled by ``1/K_m``, anchored to the whole record's readings by four fitted coefficients
+(and the reading's timing offset). That angle is aligned with the current and its
+noise is that of a fit to the whole record, not that of one reading: the sensor's noise
+(about 0.017° rms plus the 0.024° ADC step) is what made the upper gain scatter, since
+``∫φ'y`` and ``∫φ''y`` amplify it and the upper spring spans only ~0.06 V over its
+range. The same fit gives ``R`` for ``R·i``. Nothing needs the unit's parameters: the
+only priors are the starting estimate (memory or data sheet) that places the ranges and
+feeds the loop, and the data-sheet loop figures.
+
+The loop's gains were placed on a sampled model of the data-sheet plant with the
+current loop (closed-loop damping ≥ 0.55 on both sides at ~230–350 rad/s): the plate
+must move one way along each ramp without stalling, since a window over a stalled
+stretch has static friction in it.
 
 The sweep runs before the sensor scaling (so the plate needs no time to come back from
 the stops): its loop uses the data-sheet volts→degrees factor relative to the first
@@ -40,8 +51,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import savgol_filter
 
+from core.calibration.emf import emf_angle
 from core.calibration.estimates import DeadZoneEstimate, SideResult
 from core.calibration.experiment import Observation, Trace
 from core.calibration.scaling import CalibrationError, SensorScaling
@@ -75,21 +86,21 @@ class SweepPlan:
     lower_range_deg: tuple[float, float] = (-3.2, -1.0)
     upper_range_deg: tuple[float, float] = (1.0, 7.0)
     rest_samples: int = 5
-    approach_samples: int = 15
-    ramp_samples: int = 50
+    approach_samples: int = 12
+    ramp_samples: int = 40
     ramps: int = 2
     lower_ramp_samples: int | None = None
     settle_samples: int = 10
-    lower_gains: tuple[float, float] = (0.5, 0.004)
-    upper_gains: tuple[float, float] = (0.15, 0.002)
-    current_gain_ohm: float = 20.0
+    lower_gains: tuple[float, float] = (0.57, 0.0027)
+    upper_gains: tuple[float, float] = (0.35, 0.0027)
+    current_gain_ohm: float = 60.0
     nominal_resistance_ohm: float = 2.2
     nominal_scale_deg_per_v: float = 4.92
     blend_samples: int = 6
     #: data-sheet loop model for the feed-forward only (never an estimate): inertia
     #: [V per rad/s²], damping above/below [V per rad/s], kinetic friction above/below [V]
     feed_forward: tuple[float, float, float, float, float] = (9.4e-4, 0.037, 0.134, 0.034, 0.22)
-    derivative_tau_s: float = 0.002
+    derivative_tau_s: float = 0.001
     #: data-sheet timing of the sensor chain (not an estimate): the angle is sampled this
     #: long before the current of the same sample [s]
     sensor_delay_s: float = 3e-4
@@ -199,7 +210,13 @@ class SweepExperiment:
 
 
 def resistance_from_trace(trace: Trace, current_limit_a: float = 4.9) -> float:
-    """Armature resistance [Ω] from the one-sample armature balance (module docstring)."""
+    """Armature resistance [Ω] from the one-sample armature balance, a cross-check.
+
+    Over one sample with ``u`` held, ``i[k+1] = a·i[k] + (1 − a)/R·(u[k] − K_m·ω̄[k])``:
+    a regression of the next current on ``[i, u, ω̄]`` with ``ω̄`` from the angle's
+    difference (noisy, so slightly biased; :func:`analyse_sweep` takes ``R`` from the
+    armature fit of :mod:`.emf` instead).
+    """
     i, u, y = trace.current_a, trace.voltage_v, trace.angle_deg
     if i.shape[0] < 10:
         raise CalibrationError(f"the record has {i.shape[0]} samples, too few for R")
@@ -242,17 +259,16 @@ def _side_rows(
     min_window: int,
     stride: int,
     moving_deg_s: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float], int]:
+) -> tuple[np.ndarray, np.ndarray, tuple[float, float], int]:
     """One side's modulating-function rows (see :func:`analyse_sweep`).
 
     Returns the regressors per window ``[∫φ, ∫φy, ∫φω, ∫φ·sign ω, ∫φα]`` (shape (w, 5)),
-    ``∫φ·R·i`` and ``∫φ·Δ(R·i)/h`` (the current's slope, for the time alignment), the
-    angle range [deg from limp-home] and the number of directions seen.
+    ``∫φ·R·i`` (shape (w,)), the angle range [deg from limp-home] and the number of
+    directions seen.
     """
     rad = math.pi / 180.0
-    rows, rhs, slope = [], [], []
+    rows, rhs = [], []
     lo, hi, ways = math.inf, -math.inf, set()
-    d_ri = np.diff(ri, prepend=ri[0]) / h_s
     for sg in (1.0, -1.0):
         for a, b in _runs(mask & (sg * speed > moving_deg_s)):
             m = min(window, b - a - 1)
@@ -269,9 +285,8 @@ def _side_rows(
                      float(d2 @ yy) * h_s * rad]
                 )  # fmt: skip
                 rhs.append(float(phi @ ri[seg]) * h_s)
-                slope.append(float(phi @ d_ri[seg]) * h_s)
                 lo, hi = min(lo, float(yy.min())), max(hi, float(yy.max()))
-    return np.asarray(rows), np.asarray(rhs), np.asarray(slope), (lo, hi), len(ways)
+    return np.asarray(rows), np.asarray(rhs), (lo, hi), len(ways)
 
 
 def analyse_sweep(
@@ -284,29 +299,27 @@ def analyse_sweep(
     min_window: int = 12,
     edge_deg: float = 0.7,
     moving_deg_s: float = 10.0,
-    smooth: int = 15,
     delay_s: float | None = None,
 ) -> tuple[list[SideResult], float]:
     """The per-side torque balance of the module docstring, by modulating functions.
 
+    The record's readings are first re-read through the armature (:func:`.emf.emf_angle`,
+    with ``delay_s`` the sensor's delay behind the current, by default the plan's
+    data-sheet figure): an angle ``y`` aligned with the current, with the noise of a
+    fit to the whole record, and the resistance ``R`` for ``R·i``.
+
     Multiplying ``R·i = b + y/K + c_D·ω + c_F·sign ω + c_J·α`` by a window ``φ`` that
     vanishes with its slope at both ends and integrating by parts moves the derivatives
-    onto ``φ``: ``∫φω = −∫φ'y`` and ``∫φα = ∫φ''y``, so no derivative of the noisy angle
-    is taken and each window's row averages the noise. Windows (``window`` samples,
-    shorter down to ``min_window`` for short runs, every ``stride``) lie on the ramps
-    where the plate moves one way (smoothed speed above ``moving_deg_s``, so no stuck
-    sample with its undetermined static friction) on the side's own spring, ``edge_deg``
-    beyond limp-home.
+    onto ``φ``: ``∫φω = −∫φ'y`` and ``∫φα = ∫φ''y``, so no derivative of the angle is
+    taken. Windows (``window`` samples, shorter down to ``min_window`` for short runs,
+    every ``stride``) lie on the ramps where the plate moves one way (speed above
+    ``moving_deg_s`` throughout, so no stalled sample with its undetermined static
+    friction) on the side's own spring, ``edge_deg`` beyond limp-home.
 
     Both sides are one least-squares fit: own ``b, 1/K, c_D, c_F`` per side, and shared
-    the inertia term ``c_J = J·R/K_m`` (one plate, one motor). The current is moved to
-    the angle's instant, ``i − δ·di/dt`` with ``δ`` the sensor chain's delay (``delay_s``,
-    by default the plan's data-sheet figure): on the upper side, where the static
-    change over the range is small beside the dynamic terms, a 0.3 ms misalignment
-    alone moves ``K_u`` by several per cent. (Fitting ``δ`` as a free shared parameter
-    was tried and absorbs other model errors: much worse.)
+    the inertia term ``c_J = J·R/K_m`` (one plate, one motor).
 
-    Returns the side results and the limp-home angle [deg] (mean of the rest samples).
+    Returns the side results and the limp-home angle [deg] (the rest samples' angle).
     """
     n = trace.sensor1_v.shape[0]
     if n != experiment.samples:
@@ -314,38 +327,36 @@ def analyse_sweep(
     delay = experiment.plan.sensor_delay_s if delay_s is None else float(delay_s)
     h = trace.h_s
     angle = np.asarray(scaling.angle_deg(trace.sensor1_v), dtype=float)
+    emf = emf_angle(angle, trace.current_a, trace.voltage_v, h, delay)
     rest = max(1, experiment.plan.rest_samples)
-    th0 = float(np.mean(angle[:rest]))
-    fixed = Trace(angle, trace.sensor1_v, trace.sensor2_v, trace.current_a, trace.voltage_v)
-    r_ohm = resistance_from_trace(fixed)
-    y = angle - th0
-    ys = savgol_filter(y, smooth, 2)
-    w = savgol_filter(angle, smooth, 2, deriv=1, delta=h)
-    ri = r_ohm * trace.current_a
+    th0 = float(np.mean(emf.angle_deg[:rest]))
+    y = emf.angle_deg - th0
+    w = np.gradient(y, h)
+    ri = emf.resistance_ohm * trace.current_a
     side_idx, _ = experiment.labels()
     on_ramp = np.array([ref[4] == RAMP for ref in experiment._refs])
     blocks = []
     for j, side in enumerate(experiment.sides):
-        inside = ys > edge_deg if side == "upper" else ys < -edge_deg
+        inside = y > edge_deg if side == "upper" else y < -edge_deg
         mask = (side_idx == j) & inside & on_ramp
-        A, B, S, rng, ways = _side_rows(y, ri, mask, w, h, window, min_window, stride,
-                                        moving_deg_s)  # fmt: skip
+        A, B, rng, ways = _side_rows(y, ri, mask, w, h, window, min_window, stride,
+                                     moving_deg_s)  # fmt: skip
         if A.shape[0] < 6 or ways < 2:
             raise CalibrationError(
                 f"the {side} sweep has {A.shape[0]} moving windows ({ways} directions)"
             )
-        blocks.append((side, A, B, S, rng))
+        blocks.append((side, A, B, rng))
     ns = len(blocks)
     big, rhs = [], []
-    for j, (_, A, B, S, _) in enumerate(blocks):
+    for j, (_, A, B, _) in enumerate(blocks):
         M = np.zeros((A.shape[0], 4 * ns + 1))
         M[:, 4 * j : 4 * j + 4] = A[:, :4]
         M[:, 4 * ns] = A[:, 4]
-        rhs.append(B - delay * S)
+        rhs.append(B)
         big.append(M)
     coef, *_ = np.linalg.lstsq(np.vstack(big), np.concatenate(rhs), rcond=None)
     out = []
-    for j, (side, _, _, _, (lo, hi)) in enumerate(blocks):
+    for j, (side, _, _, (lo, hi)) in enumerate(blocks):
         b_v, slope = coef[4 * j], coef[4 * j + 1]
         if not slope > 0:
             raise CalibrationError(f"the {side} sweep gives a non-positive slope {slope:.4g} V/deg")
