@@ -96,6 +96,7 @@ def emf_angle(
     i_prev = np.concatenate([[i[0]], i[:-1]])
     # the angle travelled over the previous sample [deg] in the same four coefficients
     step = np.column_stack([np.zeros(n), h_s * u_prev, h_s * i_prev, i - i_prev])
+    step[0] = 0.0  # no sample before the first
     scale = np.abs(base).max(axis=0)
     scale[scale == 0] = 1.0
 

@@ -73,6 +73,8 @@ class SweepPlan:
     ramp_samples, ramps : length of one constant-speed ramp and ramps per side
     settle_samples : samples after each turnaround left out of the regression
     lower_ramp_samples : ramp length on the lower side (None: ``ramp_samples``)
+    one_side_ramp_samples : ramp length when only one side is swept (the split scheme's
+        run: the time of the other side goes to longer, better-resolved ramps)
     lower_gains, upper_gains : PD gains (k_p [V/deg], k_d [V·s/deg])
     current_gain_ohm : inner current loop gain [V/A]
     nominal_resistance_ohm : data-sheet armature resistance for the current loop [Ω]
@@ -90,6 +92,7 @@ class SweepPlan:
     ramp_samples: int = 40
     ramps: int = 2
     lower_ramp_samples: int | None = None
+    one_side_ramp_samples: int = 80
     settle_samples: int = 10
     lower_gains: tuple[float, float] = (0.57, 0.0027)
     upper_gains: tuple[float, float] = (0.35, 0.0027)
@@ -125,8 +128,8 @@ class SweepPlan:
             side_of += [side] * self.approach_samples
             phase += [APPROACH] * self.approach_samples
             a, b = near, far
-            n_ramp = self.ramp_samples
-            if side == "lower" and self.lower_ramp_samples is not None:
+            n_ramp = self.ramp_samples if len(sides) > 1 else self.one_side_ramp_samples
+            if side == "lower" and self.lower_ramp_samples is not None and len(sides) > 1:
                 n_ramp = self.lower_ramp_samples
             for _ in range(self.ramps):
                 pos += list(np.linspace(a, b, n_ramp + 1)[1:])

@@ -6,6 +6,7 @@ import pytest
 from app.calibration_runner import calibrate, play
 from core.calibration import (
     DATASHEET,
+    CalibrationError,
     CalibrationMemory,
     ScalingPlan,
     SensorScaling,
@@ -13,14 +14,17 @@ from core.calibration import (
     SweepExperiment,
     SweepPlan,
     Trace,
+    TraceRecorder,
     analyse_scaling,
     analyse_steps,
     analyse_sweep,
+    observe,
     resistance_from_trace,
     truth_fit,
 )
+from core.calibration.emf import emf_angle
 from core.calibration.fast import modulating_functions
-from core.plant import nominal_unit, resolve_unit
+from core.plant import draw_unit, nominal_unit, resolve_unit
 from hardware.simulated import SimulatedThrottle
 
 
@@ -124,36 +128,62 @@ def test_triangle_sweep_visits_each_side_both_ways_at_constant_speed():
         assert np.allclose(np.abs(v), np.abs(v[0]), rtol=1e-6)
 
 
-def test_controller_method_reads_the_edges_on_the_nominal_unit():
-    # edges within 5 % of the truth over the range the method used; the gains are the
-    # open part of issue 5: on this noise seed they are within 5 % too, but over noise
-    # seeds K_u scatters by ±19 % (sd), so they are not asserted (see the xfail below and
-    # bench/calibration_accuracy.py)
+def test_controller_method_runs_end_to_end_and_reports_its_time():
     unit = nominal_unit()
     run = calibrate(SimulatedThrottle(unit, seed=2), "controller")
     assert {r.side for r in run.side_results} == {"lower", "upper"}
-    for r in run.side_results:
-        _, b = truth_fit(unit, r.range_deg)
-        assert r.b_v == pytest.approx(b, rel=0.05)
     assert run.estimate.limp_home_deg == pytest.approx(unit.limp_home_deg, abs=0.05)
+    # the sweep and the scaling after it: every sample counts, no return time
+    assert run.return_samples == 0
     assert run.duration_ms == pytest.approx(
         1e3 * (run.scaling_trace.duration_s + run.dead_zone_trace.duration_s)
     )
+    assert np.all(np.abs(run.dead_zone_trace.voltage_v) <= 12.0)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="issue 5 target not met yet: the controller method takes 336 ms and its upper gain "
-    "is noise-limited (±19 % sd over noise seeds); shorter sweeps lose the gains",
-)
-@pytest.mark.parametrize("method", ["controller", "closed-loop", "open-loop"])
-def test_fast_calibration_target_on_the_nominal_unit(method):
-    unit = nominal_unit()
-    run = calibrate(SimulatedThrottle(unit, seed=2), method)
-    assert run.duration_ms <= 300.0
+def _within(unit, run, rel=0.05, temperature_c=None):
+    """Each side's K and b against eq. 5.1 fitted to the unit's friction-free map."""
+    bad = []
     for r in run.side_results:
-        K, b = truth_fit(unit, r.range_deg)
-        assert r.K == pytest.approx(K, rel=0.05) and r.b_v == pytest.approx(b, rel=0.05)
+        K, b = truth_fit(unit, r.range_deg, temperature_c)
+        if abs(r.K / K - 1) > rel or abs(r.b_v / b - 1) > rel:
+            bad.append(f"{unit.serial} {r.side}: K {r.K:.4g}/{K:.4g}, b {r.b_v:.4g}/{b:.4g}")
+    return bad
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4, 5])
+def test_controller_method_meets_the_target_on_the_nominal_unit(seed):
+    # issue 5: both sides in at most 300 ms, b_u, b_l, K_u, K_l within 5 % of the truth,
+    # whatever the sensor noise's seed
+    unit = nominal_unit()
+    run = calibrate(SimulatedThrottle(unit, seed=seed), "controller")
+    assert run.duration_ms <= 300.0
+    assert {r.side for r in run.side_results} == {"lower", "upper"}
+    assert _within(unit, run) == []
+
+
+def test_controller_method_meets_the_target_on_the_spread():
+    # units of the spread (edges ±15 %, gains ±20 %, friction ±50 %, limp-home ±1.5°)
+    # with a noise seed each, from the data-sheet start; the bench runs 200
+    bad, n = [], 24
+    for i in range(n):
+        unit = draw_unit(11, i)
+        run = calibrate(SimulatedThrottle(unit, seed=100 + i), "controller")
+        assert run.duration_ms <= 300.0
+        bad += _within(unit, run)
+    assert len(bad) <= 1, bad
+
+
+@pytest.mark.parametrize(("side", "temperature_c"), [("upper", 120.0), ("lower", -40.0)])
+def test_controller_method_one_side_and_hot_or_cold(side, temperature_c):
+    # the split scheme's one-sided run, at the ends of the temperature range (R changes
+    # by +39 % / −23 %; the edges with it, the loop only sees the data-sheet R)
+    unit = resolve_unit("spread:7:3")
+    driver = SimulatedThrottle(unit, seed=8, temperature_c=temperature_c)
+    run = calibrate(driver, "controller", (side,))
+    assert [r.side for r in run.side_results] == [side]
+    assert run.duration_ms <= 300.0
+    assert _within(unit, run, temperature_c=temperature_c) == []
 
 
 def test_modulating_functions_integrate_by_parts():
@@ -198,3 +228,57 @@ def test_sweep_analysis_recovers_an_exact_torque_balance():
     for r in results:
         K, b, _, _ = truth[r.side]
         assert r.K == pytest.approx(K, rel=0.01) and r.b_v == pytest.approx(b, rel=0.005)
+
+
+def test_armature_rereading_recovers_an_exact_armature():
+    # a record obeying L di/dt = u − R i − K_m ω exactly, read δ late: the fit must give
+    # back the angle at the current's instants, R and K_m
+    h, n, r_ohm, l_h, km, delay = 1e-3, 300, 2.7, 0.06, 0.025, 3e-4
+    a = np.exp(-r_ohm * h / l_h)
+    t = np.arange(n) * h
+    th = lambda tt: 17.5 + 3.0 * np.sin(2 * np.pi * 7 * tt) + 40 * tt**2  # noqa: E731 [deg]
+    y = th(t)
+    i = 0.4 + 0.3 * np.sin(2 * np.pi * 11 * t) + 0.1 * np.cos(2 * np.pi * 31 * t)
+    w_mean = np.radians(np.diff(y)) / h
+    u = np.append(r_ohm * (i[1:] - a * i[:-1]) / (1 - a) + km * w_mean, 0.0)
+    fit = emf_angle(th(t - delay), i, u, h, delay)
+    assert fit.resistance_ohm == pytest.approx(r_ohm, rel=1e-3)
+    assert fit.torque_constant_v_s_per_rad == pytest.approx(km, rel=1e-3)
+    assert fit.lag_s == pytest.approx(delay, abs=3e-5)
+    assert np.max(np.abs(fit.angle_deg - y)) < 2e-3
+
+
+@pytest.mark.parametrize(("address", "temperature_c"), [("nominal", 20.0), ("spread:7:3", 120.0)])
+def test_armature_rereading_of_a_sweep_beats_the_sensor(address, temperature_c):
+    # against the simulator's true plate angle: the re-read angle is several times
+    # cleaner than the reading (noise 0.017° rms, 0.024° ADC step) and R is the unit's
+    unit = resolve_unit(address)
+    driver = SimulatedThrottle(unit, seed=6, temperature_c=temperature_c)
+    sweep = SweepExperiment(SweepPlan(), DATASHEET, ("lower", "upper"))
+    rec, truth = TraceRecorder(), []
+    while True:
+        s = driver.read()
+        obs = observe(s.sensor1_v, s.sensor2_v, s.current_a, None, s.sensor1_deg)
+        truth.append(driver.true_angle_deg)
+        v = sweep.next(obs)
+        if v is None:
+            break
+        rec.add(obs, driver.write(v))
+        driver.step()
+    trace = rec.trace()
+    true_deg = np.array(truth[:-1])
+    fit = emf_angle(trace.angle_deg, trace.current_a, trace.voltage_v, trace.h_s, 3e-4)
+    raw_err = np.sqrt(np.mean((trace.angle_deg - true_deg) ** 2))
+    emf_err = np.sqrt(np.mean((fit.angle_deg - true_deg) ** 2))
+    assert raw_err > 0.015 and emf_err < raw_err / 4
+    assert fit.resistance_ohm == pytest.approx(unit.resistance_at(temperature_c), rel=0.003)
+    assert fit.torque_constant_v_s_per_rad == pytest.approx(
+        unit.torque_constant_nm_per_a, rel=0.005
+    )
+
+
+def test_armature_rereading_refuses_a_record_at_the_current_limit():
+    n = 50
+    i = np.full(n, 5.0)
+    with pytest.raises(CalibrationError, match="current reached"):
+        emf_angle(np.zeros(n), i, np.full(n, 12.0), 1e-3, 3e-4)
