@@ -10,7 +10,7 @@
    observers and update law written with numpy (the previous implementation's form).
 
 Run: .venv/bin/python bench/calibration_accuracy.py [--units 200] [--seed 7] [--quick]
-     [--workers 2] [--no-calibration]
+     [--workers 2] [--noise-seeds 10] [--no-calibration]
 """
 
 from __future__ import annotations
@@ -30,10 +30,10 @@ from core.plant import UnitParams, draw_unit, nominal_unit
 from hardware.simulated import SimulatedThrottle
 
 
-def _errors(job: tuple[UnitParams, str]) -> tuple[float, dict[str, float]] | str:
-    unit, method = job
+def _errors(job: tuple[UnitParams, str, int]) -> tuple[float, dict[str, float]] | str:
+    unit, method, noise_seed = job
     try:
-        run = calibrate(SimulatedThrottle(unit, seed=2), method)
+        run = calibrate(SimulatedThrottle(unit, seed=noise_seed), method)
     except CalibrationError as exc:
         return str(exc)
     errs: dict[str, float] = {}
@@ -53,7 +53,7 @@ def accuracy(n_units: int, seed: int, workers: int) -> None:
     with Pool(workers) as pool:
         for method in METHODS:
             t0 = time.perf_counter()
-            results = pool.map(_errors, [(u, method) for u in units], chunksize=4)
+            results = pool.map(_errors, [(u, method, 2) for u in units], chunksize=4)
             wall = time.perf_counter() - t0
             nominal, spread = results[0], results[1:]
             if isinstance(nominal, str):
@@ -78,6 +78,33 @@ def accuracy(n_units: int, seed: int, workers: int) -> None:
                 f" median duration {dur:.0f} ms, median |err| "
                 + " ".join(f"{k} {v:.2g}%" for k, v in per.items())
                 + f" ({wall:.0f} s)"
+            )
+
+
+def noise_seeds(n_seeds: int, n_units: int, seed: int, workers: int) -> None:
+    """The controller method over sensor-noise seeds: the nominal unit on seeds 0…n-1, and
+    the first ``n_units`` units of the spread on ``n_seeds`` seeds each."""
+    keys = ("K_l", "b_l", "K_u", "b_u")
+    print(f"controller method over noise seeds (SimulatedThrottle seed 0..{n_seeds - 1}):")
+    groups = {
+        "nominal": [(nominal_unit(), "controller", k) for k in range(n_seeds)],
+        f"{n_units} spread units": [
+            (draw_unit(seed, i), "controller", k) for i in range(n_units) for k in range(n_seeds)
+        ],
+    }
+    with Pool(workers) as pool:
+        for name, jobs in groups.items():
+            results = pool.map(_errors, jobs, chunksize=4)
+            ok = [r for r in results if not isinstance(r, str)]
+            both = [r[0] <= 300.0 and max(abs(e) for e in r[1].values()) <= 5.0 for r in ok]
+            stats = " ".join(
+                f"{k} {np.mean([r[1][k] for r in ok]):+.2f}±{np.std([r[1][k] for r in ok]):.2f}%"
+                f" (max |{np.max(np.abs([r[1][k] for r in ok])):.2f}|)"
+                for k in keys
+            )
+            print(
+                f"  {name:16s} pass {sum(both)}/{len(jobs)}, failed runs {len(jobs) - len(ok)}: "
+                + stats
             )
 
 
@@ -130,11 +157,16 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="10 units, 20 000 ticks")
     ap.add_argument("--no-calibration", action="store_true")
     ap.add_argument("--workers", type=int, default=2, help="processes for the unit runs")
+    ap.add_argument(
+        "--noise-seeds", type=int, default=10, help="noise seeds for the controller method"
+    )
     a = ap.parse_args()
     print("adaptation tick (Kalman eq. 9.16 through the hook):")
     tick_cost(20_000 if a.quick else 100_000)
     if not a.no_calibration:
         accuracy(10 if a.quick else a.units, a.seed, a.workers)
+        if a.noise_seeds > 0:
+            noise_seeds(a.noise_seeds, 5 if a.quick else 20, a.seed, a.workers)
 
 
 if __name__ == "__main__":
