@@ -109,6 +109,7 @@ def calibrate(
     The step methods scale first and let the springs return the plate for
     ``return_samples``; the controller method sweeps first (from limp-home, no return
     needed) and scales after, re-reading its record with the measured scaling.
+    ``sweep_plan`` replaces the controller method's default :class:`SweepPlan`.
     """
     if method not in METHODS:
         raise ValueError(f"method={method!r}: use one of {', '.join(METHODS)}")

@@ -7,10 +7,13 @@ pure analysis; the runner that plays them on a driver lives in ``app``.
 * :mod:`.steps` — the open-loop (eqs. 5.1–5.4) and closed-loop (5.5–5.8) step methods;
 * :mod:`.fast` — the controller method (closed-loop triangle sweep of both sides, then a
   regression of the measured current on the torque balance incl. inertia);
+* :mod:`.emf` — the sweep's angle re-read through the armature (back-EMF integrated from
+  the current and voltage, anchored to the sensor's readings), and ``R`` with it;
 * :mod:`.estimates` — estimate values, the truth fit of eq. 5.1 on a simulated unit, and
   the calibration memory of the split scheme.
 """
 
+from core.calibration.emf import EmfAngle, emf_angle
 from core.calibration.estimates import (
     DATASHEET,
     SIDES,
@@ -49,6 +52,7 @@ __all__ = [
     "CalibrationError",
     "CalibrationMemory",
     "DeadZoneEstimate",
+    "EmfAngle",
     "Experiment",
     "Observation",
     "ScalingPlan",
@@ -65,6 +69,7 @@ __all__ = [
     "analyse_scaling",
     "analyse_steps",
     "analyse_sweep",
+    "emf_angle",
     "observe",
     "resistance_from_trace",
     "step_values",
