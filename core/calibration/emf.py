@@ -21,7 +21,11 @@ of one reading. The fit also gives ``R = −c_i/c_u`` without any derivative of 
 noisy angle.
 
 The current and the voltage must be what the armature saw: no sample may sit at the
-current limit (the limit breaks the armature equation).
+current limit (the limit breaks the armature equation). The re-reading is only as good
+as the current: ``c_Δ`` is ~150 deg/A, so white current noise ``σ_i`` adds ~150·σ_i deg
+per sample. The simulated driver's current is exact; 0.03 mA rms already costs the
+controller method a third of its K_u margin, and a current quantised to 2 mA (the CAN
+status frame) makes the sweep analysis fail (measured; see the calibration bench).
 """
 
 from __future__ import annotations

@@ -35,7 +35,7 @@ only priors are the starting estimate (memory or data sheet) that places the ran
 feeds the loop, and the data-sheet loop figures.
 
 The loop's gains were placed on a sampled model of the data-sheet plant with the
-current loop (closed-loop damping ≥ 0.55 on both sides at ~230–350 rad/s): the plate
+current loop (closed-loop damping ≈ 0.7 on both sides at ~230–350 rad/s): the plate
 must move one way along each ramp without stalling, since a window over a stalled
 stretch has static friction in it.
 
