@@ -190,9 +190,10 @@ def simulate(
     n_rec = round(case.record_s / h)
     angles = np.empty(n_rec)
     for k in range(n_hold + n_skip + n_rec):
-        y = driver.read().sensor1_deg
+        sample = driver.read()
+        y = sample.sensor1_deg
         r = case.start_deg if k < n_hold else reference_deg
-        driver.write(law.update(y, r))
+        driver.write(law.update(y, r, sample.current_a))
         driver.step()
         if k >= n_hold + n_skip:
             angles[k - n_hold - n_skip] = y

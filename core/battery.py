@@ -46,7 +46,9 @@ class LockstepDriver(Protocol):
 
 class Law(Protocol):
     def reset(self, angle_deg: float) -> None: ...
-    def update(self, angle_deg: float, reference_deg: float | None = None) -> float: ...
+    def update(
+        self, angle_deg: float, reference_deg: float | None = None, current_a: float | None = None
+    ) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -108,9 +110,14 @@ def _run(
     on_tick: Callable[[], None] | None = None,
 ) -> float:
     y = 0.0
+    takes_current = getattr(law, "measures_current", False)
     for k in range(n):
-        y = driver.read().sensor1_deg
-        v = law.update(y, reference)
+        sample = driver.read()
+        y = sample.sensor1_deg
+        if takes_current:
+            v = law.update(y, reference, sample.current_a)
+        else:
+            v = law.update(y, reference)
         applied = driver.write(v)
         if angles is not None and volts is not None:
             angles[k] = y

@@ -128,7 +128,8 @@ def square_wave_loop(
     are seen); yields each sample's index after its step."""
     for k in range(n):
         r = low_deg if (k // 500) % 2 == 0 else high_deg
-        v = law.update(driver.read().sensor1_deg, r)
+        sample = driver.read()
+        v = law.update(sample.sensor1_deg, r, sample.current_a)
         driver.write(v)
         driver.step()
         yield k

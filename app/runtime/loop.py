@@ -200,6 +200,7 @@ class UnitLoop:
             ref_active = False
             if mode != Mode.OFF:
                 law = self.law
+                takes_current = getattr(law, "measures_current", False)
                 if self._law_reset_pending and law is not None:
                     self._law_reset_pending = False
                     law.reset(s1)
@@ -210,7 +211,9 @@ class UnitLoop:
                 elif mode == Mode.CLOSED_LOOP:
                     ref = self.reference_deg
                     ref_active = True
-                    cmd_v = law.update(s1, ref)  # type: ignore[union-attr]
+                    cmd_v = (
+                        law.update(s1, ref, cur) if takes_current else law.update(s1, ref)  # type: ignore[union-attr]
+                    )
                 else:
                     fn = self._exp_fn
                     x = fn() if fn is not None else self._exp_call(self._exp_k)  # type: ignore[misc]
@@ -219,7 +222,7 @@ class UnitLoop:
                     else:
                         ref = x
                         ref_active = True
-                        cmd_v = law.update(s1, ref)  # type: ignore[union-attr]
+                        cmd_v = law.update(s1, ref, cur) if takes_current else law.update(s1, ref)  # type: ignore[union-attr]
                 if cmd_v != cmd_v:
                     raise ValueError("commanded voltage is NaN")
             # the level-2 supervisor sees the sample and the command before the motor does

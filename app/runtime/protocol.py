@@ -128,7 +128,9 @@ class ControlLaw(Protocol):
 
     def reset(self, angle_deg: float) -> None: ...
 
-    def update(self, angle_deg: float, reference_deg: float) -> float: ...
+    def update(
+        self, angle_deg: float, reference_deg: float, current_a: float | None = None
+    ) -> float: ...
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ from core.design.presets import preset
 from core.plant import UnitParams, nominal_unit
 from core.plant.linearize import linearize_discrete
 
-CONTROLLERS = ("thesis", "tuned")
+CONTROLLERS = ("thesis", "tuned", "tuned-current")
 _R2D = 180.0 / np.pi
 
 
@@ -57,8 +57,17 @@ TUNED_WEIGHTS = {
 }
 
 
-def _tuned_weights(region: str) -> LqgWeights:
-    w = TUNED_WEIGHTS[region]
+#: ``tuned-current``: the armature current is measured (the driver's ``current_a``) and is
+#: the observer's second output, so the angle noise no longer drives the voltage; the
+#: quiet loop then needs a stronger integrator to move a plate static friction holds.
+CURRENT_INTEGRAL_WEIGHT = 1.0
+CURRENT_NOISE_A = 0.01
+
+
+def _tuned_weights(region: str, integral: float | None = None) -> LqgWeights:
+    w = dict(TUNED_WEIGHTS[region])
+    if integral is not None:
+        w["integral"] = integral
     ctrl = ControllerWeights.make(
         Q1=[w["theta"] * _R2D**2, w["omega"] * _R2D**2, 0.0, w["integral"]],
         Q2=1.0,
@@ -77,14 +86,18 @@ def _tuned_weights(region: str) -> LqgWeights:
 
 
 def tuned_designs(
-    unit: UnitParams, temperature_c: float | None = None, offset_deg: float = 2.5
+    unit: UnitParams,
+    temperature_c: float | None = None,
+    offset_deg: float = 2.5,
+    integral: float | None = None,
 ) -> tuple[LqgDesign, LqgDesign]:
-    """LQG designs on the unit's linearisation ``offset_deg`` above and below limp-home."""
+    """LQG designs on the unit's linearisation ``offset_deg`` above and below limp-home
+    (``integral``: the integrator's weight instead of :data:`TUNED_WEIGHTS`')."""
     out = []
     for region, off in (("above", offset_deg), ("below", -offset_deg)):
         lin = linearize_discrete(unit, unit.limp_home_deg + off, 1e-3, temperature_c)
         model = make_model(lin.A, lin.B, lin.C, 0.0, 1e-3)
-        out.append(design_lqg(model, _tuned_weights(region)))
+        out.append(design_lqg(model, _tuned_weights(region, integral)))
     return out[0], out[1]
 
 
@@ -193,6 +206,15 @@ def make_law(
     if name == "tuned":
         above, below = tuned_designs(unit, temperature_c)
         cfg = LawConfig(voltage_limit_v=unit.voltage_limit_v, **TUNED_CONFIG)  # type: ignore[arg-type]
+        inverse = InverseModel.from_unit(unit, temperature_c)
+        return ControlLaw(above, below, dead_zone, cfg, inverse=inverse)
+    if name == "tuned-current":
+        above, below = tuned_designs(unit, temperature_c, integral=CURRENT_INTEGRAL_WEIGHT)
+        cfg = LawConfig(
+            voltage_limit_v=unit.voltage_limit_v,
+            current_noise_a=CURRENT_NOISE_A,
+            **TUNED_CONFIG,  # type: ignore[arg-type]
+        )
         inverse = InverseModel.from_unit(unit, temperature_c)
         return ControlLaw(above, below, dead_zone, cfg, inverse=inverse)
     raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")

@@ -8,10 +8,12 @@ updates ``b_u``, ``b_l`` and the dead-zone position each tick.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+import scipy.linalg
 
 from core.control import kernel as K
 from core.control import trajectory as T
@@ -116,6 +118,7 @@ class LawConfig:
     hold_window: int = 32
     hold_below_only: bool = True
     discrete_feedforward: bool = False
+    current_noise_a: float = 0.0
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -194,6 +197,9 @@ class ControlLaw:
             self._kk[j] = np.asarray(d.K).ravel()
             self._ll[j] = np.asarray(d.L).ravel()
             self._nx[j], self._nu[j] = _steady_state(d)
+        self._kkc = np.zeros((2, 2, m))
+        if self.config.current_noise_a > 0:
+            self._current_observer()
         self._xh = np.zeros((4, m))
         self._xi = np.zeros(2)
         self._st = np.zeros(K.N_STATE)
@@ -233,6 +239,7 @@ class ControlLaw:
             tcfg[T.T_HOLD_BELOW] = 1.0 if c.hold_below_only else 0.0
             tcfg[T.T_H] = c.h_s
             tcfg[T.T_DISCRETE] = 1.0 if c.discrete_feedforward else 0.0
+            tcfg[T.T_CURRENT] = 1.0 if c.current_noise_a > 0 else 0.0
             self._tcfg = tcfg
             self._ts = np.zeros(T.N_TSTATE)
             self._ebuf = np.zeros(c.hold_window)
@@ -240,6 +247,30 @@ class ControlLaw:
             self._pair = np.zeros((2, 3))
             self._retarget(self._reference, self._reference)
         self.set_dead_zone(self.dead_zone)
+
+    def _current_observer(self) -> None:
+        """Observer designs that also measure the armature current (physical basis).
+
+        With the current measured, the angle is no longer the only window on the
+        armature: the steady-state predictor gain for the outputs [angle, current] comes
+        from the Riccati equation with the region's process noise and the measurement
+        noises (angle: the design's; current: ``current_noise_a``). The model, the
+        input-disturbance state and the state feedback stay the region's.
+        """
+        if self.inverse is None or self._phi.shape[1] != 4:
+            raise ValueError(
+                "current_noise_a needs the trajectory law's physical basis [θ, ω, i] "
+                "and an inverse model"
+            )
+        for j, d in enumerate((self.above, self.below)):
+            a = self._phi[j]
+            c = np.vstack([self._co[j], [0.0, 0.0, 1.0, 0.0]])
+            obs = d.weights.observer
+            q = np.asarray(obs.R1, dtype=float)
+            rn = np.diag([float(np.asarray(obs.R2).ravel()[0]), self.config.current_noise_a**2])
+            p = scipy.linalg.solve_discrete_are(a.T, c.T, q, rn)
+            gain = a @ p @ c.T @ np.linalg.inv(c @ p @ c.T + rn)
+            self._kkc[j] = gain.T
 
     def _retarget(self, target_deg: float, from_deg: float) -> None:
         c = self.config
@@ -313,8 +344,17 @@ class ControlLaw:
             self._vbuf[:] = 0.0
             self._retarget(float(angle_deg), float(angle_deg))
 
-    def update(self, angle_deg: float, reference_deg: float | None = None) -> float:
-        """One tick: returns the motor voltage for the next sample."""
+    def update(
+        self,
+        angle_deg: float,
+        reference_deg: float | None = None,
+        current_a: float | None = None,
+    ) -> float:
+        """One tick: returns the motor voltage for the next sample.
+
+        ``current_a`` is the measured motor current at the same sample, when the driver
+        has one (used by the trajectory law when ``measured_current`` is set).
+        """
         if reference_deg is not None and reference_deg != self._commanded:
             self.set_reference(reference_deg)
         if self._stage is not None:
@@ -326,7 +366,7 @@ class ControlLaw:
             else:
                 self._stage.settled = 0
         if self._trajectory:
-            v = self._tick_trajectory(angle_deg)
+            v = self._tick_trajectory(angle_deg, current_a)
         else:
             v = self._tick(angle_deg)
         if self.estimator is not None:
@@ -335,7 +375,7 @@ class ControlLaw:
                 self.set_dead_zone(new)
         return v
 
-    def _tick_trajectory(self, angle_deg: float) -> float:
+    def _tick_trajectory(self, angle_deg: float, current_a: float | None) -> float:
         ts = self._ts
         # no hold while an estimator adapts: a plate held in static friction tells the
         # disturbance observer about friction, not about the edges (it biased b_l by 6 %)
@@ -344,6 +384,7 @@ class ControlLaw:
             self._retarget(self._reference, float(ts[T.TS_P]))
         return T.tick_trajectory(
             angle_deg,
+            math.nan if current_a is None else float(current_a),
             self._cfg,
             self._tcfg,
             self._phi_t,
@@ -358,6 +399,7 @@ class ControlLaw:
             self._co,
             self._ll,
             self._kk,
+            self._kkc,
             self._xh,
             self._xi,
             ts,
@@ -395,6 +437,11 @@ class ControlLaw:
     @property
     def region(self) -> str:
         return "above" if self._st[K.S_REGION] == 0.0 else "below"
+
+    @property
+    def measures_current(self) -> bool:
+        """Whether :meth:`update` wants the measured motor current (``current_a``)."""
+        return self._trajectory and self.config.current_noise_a > 0
 
     @property
     def holding(self) -> bool:

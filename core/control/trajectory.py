@@ -43,8 +43,8 @@ from core.plant.params import DEG, UnitParams
 M_J, M_KM, M_R, M_L, M_DU, M_DL, M_FU, M_FL, M_BAND, M_V0 = range(10)
 N_MODEL = 10
 # trajectory / hold configuration
-T_VMAX, T_HOLD_BAND, T_HOLD_RELEASE, T_HOLD_BELOW, T_H, T_DISCRETE = range(6)
-N_TCONFIG = 6
+T_VMAX, T_HOLD_BAND, T_HOLD_RELEASE, T_HOLD_BELOW, T_H, T_DISCRETE, T_CURRENT = range(7)
+N_TCONFIG = 7
 # trajectory / hold state
 (TS_P, TS_V, TS_A, TS_J, TS_TARGET, TS_HELD, TS_VHOLD, TS_K, TS_COMP, TS_FF) = range(10)
 N_TSTATE = 10
@@ -377,6 +377,7 @@ def feedforward_step(
 @njit(cache=True)
 def tick_trajectory(
     y_deg: float,
+    i_meas_a: float,
     law_cfg: np.ndarray,
     tcfg: np.ndarray,
     phi_t: np.ndarray,
@@ -391,6 +392,7 @@ def tick_trajectory(
     co: np.ndarray,
     ll: np.ndarray,
     kk: np.ndarray,
+    kkc: np.ndarray,
     xh: np.ndarray,
     xi: np.ndarray,
     ts: np.ndarray,
@@ -403,7 +405,8 @@ def tick_trajectory(
 
     ``ts`` holds the trajectory state and the target; the region designs' arrays are
     those of :mod:`core.control.kernel` (row 0 of ``xh`` and ``xi[0]`` are the shared
-    observer and integrator, row 2 is scratch).
+    observer and integrator, rows 2 and 3 are scratch; ``kkc`` holds the observer gains
+    for [angle, current] when the current is measured).
     """
     m = phi.shape[1]
     n = m - 1
@@ -472,8 +475,18 @@ def tick_trajectory(
     innov = ey
     for q in range(m):
         innov -= co[j, q] * xh[0, q]
+    if tcfg[T_CURRENT] != 0.0 and i_meas_a == i_meas_a:
+        # the measured armature current's deviation from the trajectory's demand is the
+        # observer's second output (state 2 of the physical basis), with its own gains
+        i_d = _demand(p_d, v_d * DEG, a_d * DEG, dz, b_u, b_l, mp, ua, uv, la, lv)[0]
+        innov_i = i_meas_a - i_d - xh[0, 2]
+        for q in range(m):
+            xh[3, q] = kkc[j, 0, q] * innov + kkc[j, 1, q] * innov_i
+    else:
+        for q in range(m):
+            xh[3, q] = kk[j, q] * innov
     for q in range(m):
-        acc = gam[j, q] * u_a + kk[j, q] * innov
+        acc = gam[j, q] * u_a + xh[3, q]
         for s in range(m):
             acc += phi[j, q, s] * xh[0, s]
         xh[2, q] = acc
