@@ -35,20 +35,28 @@ import numpy as np
 from numba import njit
 
 from core.control.law import DeadZone
-from core.design import THESIS_MODELS, THESIS_WEIGHTS, DiscreteModel, kalman_predictor_gain
+from core.design import (
+    THESIS_MODELS,
+    THESIS_WEIGHTS,
+    DiscreteModel,
+    kalman_predictor_gain,
+    make_model,
+)
 from core.design.lqg import ObserverWeights, disturbance_extended
-from core.estimation.models import Confidence, steady_state_per_volt
+from core.estimation.models import SIDE_NAMES, Confidence, steady_state_per_volt
 
 LAWS = ("9.14", "9.15", "9.16")
 
 # parameter vector
 P_GAIN, P_MAXSTEP, P_MARGIN, P_DELAY, P_VLIM, P_DZMIN, P_DZMAX = 0, 1, 2, 3, 4, 5, 6
 P_LAW, P_NHALF, P_DZGAIN, P_DZMAXSTEP = 7, 8, 9, 10
-N_P = 11
+P_SETTLE, P_GAIN_HALF, P_GAIN_MIN = 11, 12, 13
+N_P = 14
 # state vector
 S_BU, S_BL, S_DZ, S_ARMED, S_HIST_K, S_UP_N, S_UP_K, S_DN_N, S_DN_K = range(9)
 S_NU, S_NL, S_NDZ, S_TICKS, S_CAND, S_HAS_CAND, S_PREV_SIGN = 9, 10, 11, 12, 13, 14, 15
-N_S = 16
+S_SIDE, S_SIDE_N = 16, 17
+N_S = 18
 HIST = 64
 
 
@@ -73,6 +81,13 @@ class KalmanAdaptationConfig:
     min_dzpos_deg, max_dzpos_deg : bounds of the position estimate [deg]
     dz_gain_deg_per_v : ``k`` of the 9.14 position update [deg/V per sample]
     max_dz_step_deg : bound on one sample's position change in 9.14 [deg]
+    settle_samples : 9.15/9.16: the edge of a side does not move for this many samples
+        after the plate enters that side (the entry transient's ``x_e`` is not the edge)
+    gain_halving_samples : 9.15/9.16: the edge gain is ``edge_gain / (1 + n / this)``
+        after ``n`` updates of that edge, so the estimate averages over more rests as it
+        gains support (the tuned controller chatters at rest, and one rest's ``x_e`` is
+        a few per cent off the edge)…
+    min_edge_gain : … but never below this, so it keeps tracking drift (temperature)
     """
 
     law: str = "9.16"
@@ -86,6 +101,9 @@ class KalmanAdaptationConfig:
     max_dzpos_deg: float = 40.0
     dz_gain_deg_per_v: float = 0.002
     max_dz_step_deg: float = 0.005
+    settle_samples: int = 50
+    gain_halving_samples: float = 1000.0
+    min_edge_gain: float = 0.0005
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
@@ -94,6 +112,17 @@ class KalmanAdaptationConfig:
             raise ValueError(f"edge_gain must be in (0, 1], got {self.edge_gain}")
         if self.n_crossings < 2:
             raise ValueError(f"n_crossings must be >= 2, got {self.n_crossings}")
+        if self.settle_samples < 0:
+            raise ValueError(f"settle_samples must be >= 0, got {self.settle_samples}")
+        if not self.gain_halving_samples > 0:
+            raise ValueError(
+                f"gain_halving_samples must be positive, got {self.gain_halving_samples}"
+            )
+        if not 0 < self.min_edge_gain <= self.edge_gain:
+            raise ValueError(
+                f"min_edge_gain must be in (0, edge_gain={self.edge_gain}], "
+                f"got {self.min_edge_gain}"
+            )
         if not 0 <= self.delay_samples < HIST - 1:
             raise ValueError(f"delay_samples must be in [0, {HIST - 2}], got {self.delay_samples}")
 
@@ -230,20 +259,28 @@ def kalman_tick(
     # a side arms the trigger; a pending crossing from the other side may still confirm
     # until the plate is three margins into the new side
     pending = s[S_PREV_SIGN] != 0.0 and abs(y) < 3.0 * margin
+    side = 1.0 if y > margin else (-1.0 if y < -margin else 0.0)
+    if side != s[S_SIDE]:
+        s[S_SIDE] = side
+        s[S_SIDE_N] = 0.0
+    s[S_SIDE_N] += 1.0
+    settled = s[S_SIDE_N] > p[P_SETTLE]
     if y > margin:
         if s[S_ARMED] == 0.0 or (s[S_ARMED] < 0.0 and not pending):
             s[S_PREV_SIGN] = 0.0
             s[S_ARMED] = 1.0
-        if free:
-            s[S_BU] = max(1e-3, s[S_BU] + _clip(gain * (-xa - s[S_BU]), lim))
+        if free and settled:
+            g = max(p[P_GAIN_MIN], gain / (1.0 + s[S_NU] / p[P_GAIN_HALF]))
+            s[S_BU] = max(1e-3, s[S_BU] + _clip(g * (-xa - s[S_BU]), lim))
             s[S_NU] += 1.0
             changed = True
     elif y < -margin:
         if s[S_ARMED] == 0.0 or (s[S_ARMED] > 0.0 and not pending):
             s[S_PREV_SIGN] = 0.0
             s[S_ARMED] = -1.0
-        if free:
-            s[S_BL] = min(-1e-3, s[S_BL] + _clip(gain * (-xb - s[S_BL]), lim))
+        if free and settled:
+            g = max(p[P_GAIN_MIN], gain / (1.0 + s[S_NL] / p[P_GAIN_HALF]))
+            s[S_BL] = min(-1e-3, s[S_BL] + _clip(g * (-xb - s[S_BL]), lim))
             s[S_NL] += 1.0
             changed = True
     return changed
@@ -259,6 +296,8 @@ class KalmanDeadZoneEstimator:
     models : ``{"above", "below"}`` discrete models (default thesis Appendix A; see
         :func:`core.estimation.models.scaled_models` for a known temperature)
     weights : observer weights per side (default the thesis' observer weights)
+    static_gain_from_law : on the first tick, give each side model the static gain of the
+        control law's own model of that side (see :meth:`adopt_static_gains`)
     """
 
     def __init__(
@@ -267,26 +306,22 @@ class KalmanDeadZoneEstimator:
         config: KalmanAdaptationConfig | None = None,
         models: dict[str, DiscreteModel] | None = None,
         weights: dict[str, ObserverWeights] | None = None,
+        *,
+        static_gain_from_law: bool = True,
     ) -> None:
         self.config = cfg = config or KalmanAdaptationConfig()
-        models = models or THESIS_MODELS
-        weights = weights or {s: THESIS_WEIGHTS[s].observer for s in ("above", "below")}
-        m = models["above"].n_states + 1
-        if models["below"].n_states + 1 != m:
+        self._models = dict(models or THESIS_MODELS)
+        self._weights = weights or {s: THESIS_WEIGHTS[s].observer for s in SIDE_NAMES}
+        self.static_gain_from_law = static_gain_from_law
+        m = self._models["above"].n_states + 1
+        if self._models["below"].n_states + 1 != m:
             raise ValueError("the above and below models must have the same order")
         self._phi = np.zeros((2, m, m))
         self._vec = np.zeros((2, 3, m))
         self._x = np.zeros((3, m))
         self._xu = np.zeros((2, m - 1))
         self._g0 = np.zeros(2)
-        for j, side in enumerate(("above", "below")):
-            phi, gam, c = disturbance_extended(models[side])
-            k, _, _ = kalman_predictor_gain(models[side], weights[side])
-            self._phi[j] = phi
-            self._vec[j, 0] = gam.ravel()
-            self._vec[j, 1] = c.ravel()
-            self._vec[j, 2] = k.ravel()
-            self._xu[j], self._g0[j] = steady_state_per_volt(models[side])
+        self._build(self._models)
         self._p = np.zeros(N_P)
         self._p[P_GAIN] = cfg.edge_gain
         self._p[P_MAXSTEP] = cfg.max_edge_step_v
@@ -299,6 +334,9 @@ class KalmanDeadZoneEstimator:
         self._p[P_NHALF] = max(1, cfg.n_crossings // 2)
         self._p[P_DZGAIN] = cfg.dz_gain_deg_per_v
         self._p[P_DZMAXSTEP] = cfg.max_dz_step_deg
+        self._p[P_SETTLE] = cfg.settle_samples
+        self._p[P_GAIN_HALF] = cfg.gain_halving_samples
+        self._p[P_GAIN_MIN] = cfg.min_edge_gain
         self._s = np.zeros(N_S)
         self._buf = np.zeros(HIST + 2 * int(self._p[P_NHALF]))
         self._s[S_BU] = initial.b_u_v
@@ -306,6 +344,61 @@ class KalmanDeadZoneEstimator:
         self._s[S_DZ] = initial.dzpos_deg
         self._started = False
         self.fault = False
+
+    def _build(self, models: dict[str, DiscreteModel]) -> None:
+        """Extended observers (Φ, Γ, C, Kalman predictor gain) and rest states per side."""
+        for j, side in enumerate(SIDE_NAMES):
+            phi, gam, c = disturbance_extended(models[side])
+            k, _, _ = kalman_predictor_gain(models[side], self._weights[side])
+            self._phi[j] = phi
+            self._vec[j, 0] = gam.ravel()
+            self._vec[j, 1] = c.ravel()
+            self._vec[j, 2] = k.ravel()
+            self._xu[j], self._g0[j] = steady_state_per_volt(models[side])
+        self._models = models
+
+    @property
+    def static_gains_deg_per_v(self) -> tuple[float, float]:
+        """The observers' static gains (above, below) [deg/V]."""
+        return float(self._g0[0]), float(self._g0[1])
+
+    def adopt_static_gains(self, law: object) -> bool:
+        """Give each side model the static gain of ``law``'s model of that side.
+
+        At rest on a side the observer's disturbance state settles at
+        ``x_e = y/G(1) − v``; with the unit's static map ``v = b + y/K`` that is
+        ``−b + y (1/G(1) − 1/K)``: an observer whose static gain ``G(1)`` is not the
+        unit's ``K`` biases the edge by ``y (1/K − 1/G(1))`` at the rest angle ``y``
+        (spread units differ by up to ±20 % in gain: 4–8 % on ``b_l`` at ``y`` ≈ −4°,
+        whatever the temperature). The control law's models are the unit's own (the
+        tuned law linearises the unit at its temperature; an identified set holds the
+        unit's models), so their static gains are the ones to use; the observers keep
+        their dynamics (``A``) and weights, only ``B`` is scaled. A law without models,
+        or one running the thesis' generic models (they carry nothing of the unit nor
+        of its temperature), leaves the given gains. Returns True when they changed.
+        """
+        designs = [getattr(law, side, None) for side in SIDE_NAMES]
+        law_models = [
+            m for m in (getattr(d, "model", None) for d in designs) if isinstance(m, DiscreteModel)
+        ]
+        if len(law_models) != len(SIDE_NAMES):
+            return False
+        generic = all(
+            np.allclose(m.A, THESIS_MODELS[s].A) and np.allclose(m.B, THESIS_MODELS[s].B)
+            for m, s in zip(law_models, SIDE_NAMES, strict=True)
+        )
+        if generic:
+            return False
+        scaled: dict[str, DiscreteModel] = {}
+        for j, side in enumerate(SIDE_NAMES):
+            _, target = steady_state_per_volt(law_models[j])
+            if not (np.isfinite(target) and target > 0):
+                raise ValueError(f"the law's {side} model has static gain {target} deg/V")
+            own = self._models[side]
+            factor = target / float(self._g0[j])
+            scaled[side] = make_model(own.A, own.B * factor, own.C, own.D, own.h_s)
+        self._build(scaled)
+        return True
 
     @property
     def b_u(self) -> float:
@@ -353,8 +446,14 @@ class KalmanDeadZoneEstimator:
         self._started = True
 
     def update(self, law: _Law, angle_deg: float, voltage_v: float) -> DeadZone | None:
-        """The hook: one tick's data in, new estimates (or ``None``) out."""
+        """The hook: one tick's data in, new estimates (or ``None``) out.
+
+        The first tick adopts the law's static gains (if ``static_gain_from_law``; one
+        Riccati solution per side, once) and starts the observers at rest.
+        """
         if not self._started:
+            if self.static_gain_from_law:
+                self.adopt_static_gains(law)
             self._start(angle_deg)
         u_d = voltage_v - law.compensation_v
         changed = kalman_tick(

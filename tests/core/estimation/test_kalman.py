@@ -12,7 +12,15 @@ import pytest
 from app.commands.adapt import run_adaptation
 from core.control import DeadZone
 from core.estimation import KalmanAdaptationConfig, KalmanDeadZoneEstimator, scaled_models
-from core.estimation.kalman import HIST, N_P, N_S, kalman_tick
+from core.estimation.kalman import (
+    HIST,
+    N_P,
+    N_S,
+    P_GAIN_HALF,
+    P_GAIN_MIN,
+    P_SETTLE,
+    kalman_tick,
+)
 from core.plant import nominal_unit
 
 POOR = DeadZone(1.5, -1.5, 18.5)
@@ -60,7 +68,7 @@ class _Law:
 
 
 def test_no_update_while_saturated_or_faulted_and_steps_are_bounded():
-    cfg = KalmanAdaptationConfig()
+    cfg = KalmanAdaptationConfig(settle_samples=0)
     est = KalmanDeadZoneEstimator(POOR, cfg)
     law: Any = _Law()
     assert est.update(law, 25.0, cfg.voltage_limit_v) is None  # saturated: nothing moves
@@ -85,7 +93,7 @@ def test_an_exact_plant_at_rest_gives_the_edge():
     x = np.zeros(m.n_states)
     law: Any = _Law()
     v = b_true + 3.0 / m.dc_gain()  # rests 3° above the dead-zone
-    for _ in range(6000):
+    for _ in range(12000):
         y = float((m.C @ x)[0])
         est.update(law, 17.5 + y, v)
         x = m.A @ x + m.B.ravel() * (v - b_true)
@@ -97,6 +105,7 @@ def test_crossings_average_up_and_down_and_reject_noise_about_zero():
     """Synthetic x_e: a square wave whose up and down sign changes lag symmetrically."""
     p = np.zeros(N_P)
     p[:9] = [0.002, 0.002, 1.5, 0, 12.0, 0.0, 40.0, 15.0, 2]
+    p[P_SETTLE], p[P_GAIN_HALF], p[P_GAIN_MIN] = 50, 1000.0, 0.0005
     s = np.zeros(N_S)
     s[:3] = [1.0, -1.2, 18.0]
     buf = np.zeros(HIST + 4)
