@@ -126,3 +126,44 @@ def test_crossings_average_up_and_down_and_reject_noise_about_zero():
                 x[:2, 1] = xe
                 kalman_tick(a, 0.0, 0.0, False, p, phi, vec, x, s, buf)
     assert s[2] == pytest.approx(true_dz, abs=0.05)
+
+
+def test_the_observers_take_the_unit_gains_from_a_tuned_law_not_from_the_thesis_law():
+    """The tuned law linearises the unit at its temperature: its static gains are the
+    unit's; the thesis law's models are generic and leave the given gains alone."""
+    from core.control.factory import make_law
+    from core.design import make_model
+    from core.estimation.models import steady_state_per_volt
+    from core.plant import draw_unit
+    from core.plant.linearize import linearize_discrete
+
+    unit, temp = draw_unit(0, 1), 120.0
+    est = KalmanDeadZoneEstimator(POOR, KalmanAdaptationConfig())
+    given = est.static_gains_deg_per_v
+    assert not est.adopt_static_gains(make_law("thesis", unit, POOR))
+    assert est.static_gains_deg_per_v == given
+    assert est.adopt_static_gains(make_law("tuned", unit, POOR, temperature_c=temp))
+    for got, off in zip(est.static_gains_deg_per_v, (2.5, -2.5), strict=True):
+        lin = linearize_discrete(unit, unit.limp_home_deg + off, 1e-3, temp)
+        model = make_model(lin.A, lin.B, lin.C, 0.0, 1e-3)
+        _, truth = steady_state_per_volt(model)  # the unit's own small-signal gain at T
+        assert got == pytest.approx(truth, rel=1e-9)
+    # this unit's lower gain is ~25 % above the thesis model's: the old source of the bias
+    assert est.static_gains_deg_per_v[1] > 1.2 * given[1] * (
+        unit.resistance_ohm / unit.resistance_at(temp)
+    )
+
+
+@pytest.mark.parametrize("temperature_c", [20.0, 120.0])
+def test_started_on_the_truth_a_spread_unit_stays_there(temperature_c):
+    """spread:0:1's lower gain is far from the thesis model's; with the thesis gain the
+    lower edge walked ~6 % away from the truth whatever the temperature."""
+    from core.plant import draw_unit
+
+    unit = draw_unit(0, 1)
+    truth = run_adaptation(unit, "kalman", POOR, duration_s=0.1).truth  # just the truth
+    factor = unit.resistance_at(temperature_c) / unit.resistance_ohm
+    start = DeadZone(truth.b_u_v * factor, truth.b_l_v * factor, truth.dzpos_deg)
+    run = run_adaptation(unit, "kalman", start, duration_s=10.0, temperature_c=temperature_c,
+                         seed=5)  # fmt: skip
+    _within(run)
