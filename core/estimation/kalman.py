@@ -18,6 +18,18 @@ side the plate comes from, with a Schmitt trigger (see the kernel). ``"9.16"`` t
 is the compensation error ``b̂ − b``; on a side the edge steps by ``−k x_e``, around the
 estimated position (``|y| < side_margin``) the position steps by ``+k_dz x_e``.
 
+The static gain must be the unit's. At rest ``x_e = y/G(1) − v``; with the unit's map
+``v = b + y/K`` that is ``−b + y (1/G(1) − 1/K)``, so a model gain ``G(1) ≠ K`` biases
+the edge by ``y (1/K − 1/G(1))`` at the rest angle ``y``. The thesis' models have the
+nominal gain; a spread unit's differs by up to ±20 % (spread:0:1 below: 17.3 against
+13.4 °/V, −6 % on ``b_l`` at any temperature, since R(T) scales both alike). So on its
+first tick the estimator takes each side's static gain from the control law's own
+models (:meth:`KalmanDeadZoneEstimator.adopt_static_gains`). The 9.15/9.16 edge updates
+also wait ``settle_samples`` after the plate enters a side (the entry transient's
+``x_e`` is 10–30 % off) and their gain falls with support (``gain_halving_samples``,
+floor ``min_edge_gain``): the tuned controller chatters at rest and one rest's ``x_e``
+is a few per cent off, so the estimate averages over several rests.
+
 Safeguards: no edge update while the voltage is saturated (the supply's current limit
 makes the model wrong; crossings still count, see the kernel), nothing while the
 estimator is told of a fault; each step is bounded; every estimate carries a confidence in [0, 1].
