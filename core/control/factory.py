@@ -57,17 +57,8 @@ TUNED_WEIGHTS = {
 }
 
 
-#: ``tuned-current``: the armature current is measured (the driver's ``current_a``) and is
-#: the observer's second output, so the angle noise no longer drives the voltage; the
-#: quiet loop then needs a stronger integrator to move a plate static friction holds.
-CURRENT_INTEGRAL_WEIGHT = 1.0
-CURRENT_NOISE_A = 0.01
-
-
-def _tuned_weights(region: str, integral: float | None = None) -> LqgWeights:
-    w = dict(TUNED_WEIGHTS[region])
-    if integral is not None:
-        w["integral"] = integral
+def _tuned_weights(region: str) -> LqgWeights:
+    w = TUNED_WEIGHTS[region]
     ctrl = ControllerWeights.make(
         Q1=[w["theta"] * _R2D**2, w["omega"] * _R2D**2, 0.0, w["integral"]],
         Q2=1.0,
@@ -86,18 +77,14 @@ def _tuned_weights(region: str, integral: float | None = None) -> LqgWeights:
 
 
 def tuned_designs(
-    unit: UnitParams,
-    temperature_c: float | None = None,
-    offset_deg: float = 2.5,
-    integral: float | None = None,
+    unit: UnitParams, temperature_c: float | None = None, offset_deg: float = 2.5
 ) -> tuple[LqgDesign, LqgDesign]:
-    """LQG designs on the unit's linearisation ``offset_deg`` above and below limp-home
-    (``integral``: the integrator's weight instead of :data:`TUNED_WEIGHTS`')."""
+    """LQG designs on the unit's linearisation ``offset_deg`` above and below limp-home."""
     out = []
     for region, off in (("above", offset_deg), ("below", -offset_deg)):
         lin = linearize_discrete(unit, unit.limp_home_deg + off, 1e-3, temperature_c)
         model = make_model(lin.A, lin.B, lin.C, 0.0, 1e-3)
-        out.append(design_lqg(model, _tuned_weights(region, integral)))
+        out.append(design_lqg(model, _tuned_weights(region)))
     return out[0], out[1]
 
 
@@ -151,6 +138,20 @@ TUNED_CONFIG = {
     "hold_below_only": True,
     "anti_windup": "clamping",
     "shared_observer": True,
+}
+
+#: ``tuned-current``: the tuned law plus the measured armature current as the observer's
+#: second output (σ 10 mA; the CAN status frame carries it in 2 mA steps), the observer
+#: fed against the unclipped feed-forward, and the angle-only gains for a plate static
+#: friction holds more than 0.03° off target below the dead-zone. With the unit's true
+#: dead-zone it passes more of the battery (seeds 0-19 at 20 °C: 307/320 against 286;
+#: -40 °C seeds 0-9: 147/160 against 128); with adapted estimates (b_l 1.6 % off) its
+#: quiet loop leaves plates stuck off target where the tuned law's ripple moves them
+#: (through group 2 of 6 against 5), so ``tuned`` stays the default.
+CURRENT_CONFIG = {
+    "current_noise_a": 0.01,
+    "observe_raw_feedforward": True,
+    "dither_band_deg": 0.03,
 }
 
 
@@ -209,12 +210,9 @@ def make_law(
         inverse = InverseModel.from_unit(unit, temperature_c)
         return ControlLaw(above, below, dead_zone, cfg, inverse=inverse)
     if name == "tuned-current":
-        above, below = tuned_designs(unit, temperature_c, integral=CURRENT_INTEGRAL_WEIGHT)
-        cfg = LawConfig(
-            voltage_limit_v=unit.voltage_limit_v,
-            current_noise_a=CURRENT_NOISE_A,
-            **TUNED_CONFIG,  # type: ignore[arg-type]
-        )
+        above, below = tuned_designs(unit, temperature_c)
+        options = {**TUNED_CONFIG, **CURRENT_CONFIG}
+        cfg = LawConfig(voltage_limit_v=unit.voltage_limit_v, **options)  # type: ignore[arg-type]
         inverse = InverseModel.from_unit(unit, temperature_c)
         return ControlLaw(above, below, dead_zone, cfg, inverse=inverse)
     raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")

@@ -90,6 +90,18 @@ class LawConfig:
         overlap band (0.42° against 1.75° worst, 20→14° at 80 rad/s), but in closed loop
         the battery is the same and it biased the Kalman adaptation at 120 °C (b_l
         +7.1 % against −1.1 %), so the continuous inverse is the default
+    current_noise_a : when > 0, the measured armature current (``update``'s
+        ``current_a``) is the observer's second output with this noise σ [A]; the angle
+        is then no longer the only window on the armature and the angle noise stops
+        driving the voltage (trajectory law, physical basis only)
+    observe_raw_feedforward : feed the observer the voltage relative to the unclipped
+        feed-forward, so that where the trajectory asks for more than the supply gives
+        (crossing the dead-zone's preloads) the shortfall is seen as what it is instead
+        of as a disturbance
+    dither_band_deg : below the dead-zone, once the trajectory has arrived, a plate that
+        static friction holds further than this from the target is moved with the
+        angle-only observer gains, whose noise-driven voltage ripple works the friction
+        like a dither (the measured-current gains are quiet and would leave it there)
     """
 
     compensation: str = "hard"
@@ -119,6 +131,8 @@ class LawConfig:
     hold_below_only: bool = True
     discrete_feedforward: bool = False
     current_noise_a: float = 0.0
+    observe_raw_feedforward: bool = False
+    dither_band_deg: float = 1e9
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -240,6 +254,8 @@ class ControlLaw:
             tcfg[T.T_H] = c.h_s
             tcfg[T.T_DISCRETE] = 1.0 if c.discrete_feedforward else 0.0
             tcfg[T.T_CURRENT] = 1.0 if c.current_noise_a > 0 else 0.0
+            tcfg[T.T_OBS_RAW] = 1.0 if c.observe_raw_feedforward else 0.0
+            tcfg[T.T_DITHER_BAND] = c.dither_band_deg
             self._tcfg = tcfg
             self._ts = np.zeros(T.N_TSTATE)
             self._ebuf = np.zeros(c.hold_window)
@@ -380,6 +396,12 @@ class ControlLaw:
         # no hold while an estimator adapts: a plate held in static friction tells the
         # disturbance observer about friction, not about the edges (it biased b_l by 6 %)
         self._tcfg[T.T_HOLD_BAND] = 0.0 if self.estimator is not None else self.config.hold_band_deg
+        # nor the measured current: the estimators read the edges from the voltage the
+        # angle-only observer's ripple works against friction with (the law is then the
+        # angle-only one throughout)
+        quiet = self.estimator is None and self.config.current_noise_a > 0
+        self._tcfg[T.T_CURRENT] = 1.0 if quiet else 0.0
+        self._tcfg[T.T_OBS_RAW] = 1.0 if quiet and self.config.observe_raw_feedforward else 0.0
         if self._reference != ts[T.TS_TARGET]:
             self._retarget(self._reference, float(ts[T.TS_P]))
         return T.tick_trajectory(

@@ -43,8 +43,18 @@ from core.plant.params import DEG, UnitParams
 M_J, M_KM, M_R, M_L, M_DU, M_DL, M_FU, M_FL, M_BAND, M_V0 = range(10)
 N_MODEL = 10
 # trajectory / hold configuration
-T_VMAX, T_HOLD_BAND, T_HOLD_RELEASE, T_HOLD_BELOW, T_H, T_DISCRETE, T_CURRENT = range(7)
-N_TCONFIG = 7
+(
+    T_VMAX,
+    T_HOLD_BAND,
+    T_HOLD_RELEASE,
+    T_HOLD_BELOW,
+    T_H,
+    T_DISCRETE,
+    T_CURRENT,
+    T_OBS_RAW,
+    T_DITHER_BAND,
+) = range(9)
+N_TCONFIG = 9
 # trajectory / hold state
 (TS_P, TS_V, TS_A, TS_J, TS_TARGET, TS_HELD, TS_VHOLD, TS_K, TS_COMP, TS_FF) = range(10)
 N_TSTATE = 10
@@ -460,6 +470,7 @@ def tick_trajectory(
         vff = feedforward_step(pair[0], pair[1], h, dz, b_u, b_l, mp, ua, uv, la, lv)
     else:
         vff, _ = feedforward(p_d, v_d, a_d, j_d, dz, b_u, b_l, mp, ua, uv, la, lv)
+    vff_raw = vff
     vff = min(vmax, max(-vmax, vff))
     j = 0 if p_d >= dz else 1
     u_fb = -ll[j, n] * xi[0] - xh[0, n]
@@ -475,7 +486,10 @@ def tick_trajectory(
     innov = ey
     for q in range(m):
         innov -= co[j, q] * xh[0, q]
-    if tcfg[T_CURRENT] != 0.0 and i_meas_a == i_meas_a:
+    # a plate static friction holds off target below the dead-zone is moved by the
+    # angle-only observer, whose noise-driven ripple works the friction like a dither
+    stuck_off = done and k >= nb and r < dz - 1.0 and abs(mean_e) > tcfg[T_DITHER_BAND]
+    if tcfg[T_CURRENT] != 0.0 and i_meas_a == i_meas_a and not stuck_off:
         # the measured armature current's deviation from the trajectory's demand is the
         # observer's second output (state 2 of the physical basis), with its own gains
         i_d = _demand(p_d, v_d * DEG, a_d * DEG, dz, b_u, b_l, mp, ua, uv, la, lv)[0]
@@ -485,8 +499,9 @@ def tick_trajectory(
     else:
         for q in range(m):
             xh[3, q] = kk[j, q] * innov
+    u_obs = v - vff_raw if tcfg[T_OBS_RAW] != 0.0 else u_a
     for q in range(m):
-        acc = gam[j, q] * u_a + xh[3, q]
+        acc = gam[j, q] * u_obs + xh[3, q]
         for s in range(m):
             acc += phi[j, q, s] * xh[0, s]
         xh[2, q] = acc
