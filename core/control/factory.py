@@ -16,6 +16,9 @@ settled plate's mean voltage is held. On the nominal unit it passes 14 or 15 of 
 battery steps depending on the noise seed (seeds 0-4: 14, 15, 14, 14, 15); the misses
 are single items, mostly endings below the dead-zone where static friction and the
 sensor noise decide (see issue 3's notes).
+
+``tuned-current``: the tuned law with the measured armature current as the observer's
+second output (see :data:`CURRENT_CONFIG` for what it gains and where it loses).
 """
 
 from __future__ import annotations

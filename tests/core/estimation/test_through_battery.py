@@ -54,12 +54,9 @@ def test_adapted_parameters_hold_the_steady_state_and_the_large_through_steps(ru
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="19.5→16 ends 1.5° below limp-home, where static friction holds the plate: "
-    "with the adapted estimates (b_l 1.6 % and the position 0.03° off) it takes 41.2 ms "
-    "(limit 40) and settles in 363 ms where the true-parameter run passes",
-)
 def test_adapted_run_passes_every_item_the_true_parameter_run_passes(runs):
+    """Measured on seed 3: with the adapted estimates (b_u +1.1 %, b_l -1.7 %, position
+    -0.03°) the fresh law passes all six through steps, as with the true values."""
     _, frozen, true = runs
     assert _items(true) <= _items(frozen)
+    assert frozen.passed == len(STEPS), [s.to_dict()["fails"] for s in frozen.steps]
