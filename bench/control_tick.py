@@ -142,6 +142,20 @@ def main() -> None:
                 f"  {name:<26} median {np.median(a):7.2f} µs   p99 {np.percentile(a, 99):7.2f} µs"
             )
         print(f"  ratio numpy / runtime: median {np.median(slow) / np.median(fast):.1f}x")
+    # the measured current as the observer's second output: its cost per tick, against
+    # the angle-only tick of the same law in the same run
+    dzu = DeadZone(unit.b_u_v, unit.b_l_v, unit.limp_home_deg)
+    current = make_law("tuned-current", unit, dzu)
+    current.reset(20.0)
+    current.update(20.0, 21.0, 0.49)
+    with_i = timed(lambda y, r: current.update(y, r, 0.49), n)
+    tuned.reset(20.0)
+    tuned.update(20.0, 21.0)
+    without = timed(tuned.update, n)
+    print("tuned-current law (angle and current)")
+    for name, a in (("with the current", with_i), ("tuned (angle only)", without)):
+        print(f"  {name:<26} median {np.median(a):7.2f} µs   p99 {np.percentile(a, 99):7.2f} µs")
+    print(f"  ratio with / without: median {np.median(with_i) / np.median(without):.2f}x")
 
 
 if __name__ == "__main__":
