@@ -148,9 +148,12 @@ TUNED_CONFIG = {
 #: fed against the unclipped feed-forward, and the angle-only gains for a plate static
 #: friction holds more than 0.03° off target below the dead-zone. With the unit's true
 #: dead-zone it passes more of the battery (seeds 0-19 at 20 °C: 307/320 against 286;
-#: -40 °C seeds 0-9: 147/160 against 128); with adapted estimates (b_l 1.6 % off) its
-#: quiet loop leaves plates stuck off target where the tuned law's ripple moves them
-#: (through group 2 of 6 against 5), so ``tuned`` stays the default.
+#: -40 °C seeds 0-9: 147/160 against 128). With estimated parameters it is fragile: its
+#: observer, pinned by the current, cannot tell an edge error (a torque) from a voltage
+#: one, so little but the slow integrator corrects the offset: with adapted estimates
+#: (b_u +1.1 %, b_l -1.7 %) the through group passes 2-3 of 6 (tuned 6), at -40 °C
+#: (b_u +1.5 %) 3 of 16 steps (tuned 13), and from identified models 8-11 of 16 (tuned
+#: 13-14). Hence ``tuned`` is the default; this one is for units whose dead-zone is known.
 CURRENT_CONFIG = {
     "current_noise_a": 0.01,
     "observe_raw_feedforward": True,
