@@ -129,7 +129,8 @@ def calibrate(
     exp = StepExperiment(segs, limp_home_deg=scaling.limp_home_deg)
     trace = play(driver, exp, scaling)
     assert exp.limp_home_deg is not None
-    results = analyse_steps(step_values(trace, segs, exp.limp_home_deg), exp.limp_home_deg)
+    values = step_values(trace, exp.holds, exp.limp_home_deg, window_samples=exp.window_samples)
+    results = analyse_steps(values, exp.limp_home_deg)
     est = start
     for r in results:
         if not r.K > 0 or (r.b_v > 0) != (r.side == "upper"):
