@@ -33,7 +33,7 @@ import numpy as np
 
 from core.calibration.estimates import DeadZoneEstimate, SideResult
 from core.calibration.experiment import Observation, Trace
-from core.calibration.scaling import CalibrationError
+from core.calibration.scaling import LOWER_STOP_DEG, UPPER_STOP_DEG, CalibrationError
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,9 @@ class Segment:
     ``leave_deg`` > 0 makes the step a side's first: if its rest point lies within
     ``leave_deg`` of limp-home the plate did not leave the dead-zone (the starting edge
     estimate was too small for this unit, or the static friction too large), so the step
-    is held again with ``retry_v`` [V, signed outwards] added to it and to every later
-    step of the same ``side`` — at most ``retries`` times. The plate is still at
+    is held again further out — by ``retry_v`` [V, signed outwards] times the attempt's
+    number (``retry_v``, then ``2·retry_v`` more, …), the same shift for every later step
+    of the same ``side`` — at most ``retries`` times. The plate is still at
     limp-home, so the retried step is again approached outwards.
     """
 
@@ -144,7 +145,7 @@ class StepExperiment:
             if abs(self._window_mean() - self.limp_home_deg) < s.leave_deg:
                 # still in the dead-zone: hold the step again, further out
                 self.bounds.append((self._seg_start, self._k))
-                self._offset_v[s.side] = self._offset_v.get(s.side, 0.0) + s.retry_v
+                self._offset_v[s.side] = self._offset_v.get(s.side, 0.0) + s.retry_v * self._attempt
                 self._attempt += 1
                 self._seg_start = self._k
                 self._angles = []
@@ -207,17 +208,28 @@ def step_values(
 class StepPlan:
     """Step placement: target offsets [deg] from limp-home and hold times [samples].
 
-    The targets are where the friction-free eq. 5.1 with the starting estimates would put
-    the plate; friction stops it ≈ f_c·K/(1 + γK) short (≈ 3° in open loop). They lie
-    beyond the overlap band and the static friction, on the part of the map the thesis
-    used (Table 2: 5–14° below). ``loop_gain`` is γ·K₀ of the closed-loop method (0: open
-    loop); γ = loop_gain / K₀ per side. ``kick_*_v`` is added to the edge for
-    ``kick_samples`` to break the plate away from limp-home (thesis §5.4) — short enough
-    that the plate does not overshoot the first step.
+    Attributes
+    ----------
+    lower_targets_deg, upper_targets_deg : where the friction-free eq. 5.1 with the
+        starting estimates would put the plate [deg from limp-home]; friction stops it
+        ≈ f_c·K/(1 + γK) short (≈ 3° in open loop). The first of a side is retried further
+        out until the plate leaves the dead-zone, the later ones keep their voltage
+        spacing from it, so all stay clear of the lower stop (θ0 − 18° at worst).
+    hold_samples, min_hold_samples : longest and shortest hold of a step [samples]
+    kick_samples, kick_lower_v, kick_upper_v : before a side's first step the command is
+        the edge plus the kick [V] for ``kick_samples`` — it breaks the plate away from
+        limp-home (thesis §5.4) and is too short to carry it past the first step
+    return_samples : motor off between the sides: the springs bring the plate back to
+        limp-home, so the other side's first step again starts there (the thesis' ramp
+        across the dead-zone threw the plate past step 4 and back)
+    leave_deg, retry_lower_v, retry_upper_v, retries : see :class:`Segment`
+    loop_gain : γ·K₀ of the closed-loop method (0: open loop); γ = loop_gain / K₀ per
+        side. Above ≈ 2 the plate coasts past its rest point and sticks where friction
+        catches it, so the rest points no longer share one friction offset.
     """
 
-    lower_targets_deg: tuple[float, ...] = (-7.0, -10.0, -13.0)
-    upper_targets_deg: tuple[float, ...] = (8.0, 14.0)
+    lower_targets_deg: tuple[float, ...] = (-5.0, -8.0, -11.0)
+    upper_targets_deg: tuple[float, ...] = (4.0, 10.0)
     hold_samples: int = 900
     min_hold_samples: int = 80
     kick_samples: int = 15
@@ -227,7 +239,7 @@ class StepPlan:
     leave_deg: float = 2.0
     retry_lower_v: float = -0.1
     retry_upper_v: float = 0.04
-    retries: int = 6
+    retries: int = 5
     loop_gain: float = 0.0
 
     def __post_init__(self) -> None:
@@ -287,14 +299,30 @@ CLOSED_LOOP = StepPlan(
 )
 
 
+#: a rest point this close to an end stop [deg] is the stop's, not eq. 5.1's
+STOP_MARGIN_DEG = 1.0
+
+
 def analyse_steps(
-    values: dict[int, tuple[float, float, float]], limp_home_deg: float
+    values: dict[int, tuple[float, float, float]],
+    limp_home_deg: float,
+    stops_deg: tuple[float, float] = (LOWER_STOP_DEG, UPPER_STOP_DEG),
 ) -> list[SideResult]:
     """Eqs. 5.2–5.4 (γ = 0) and 5.6–5.8 (γ > 0) from the step values.
 
     The range reported for the truth fit is the absolute angles [deg] of the steps the
-    side's estimate used (its two gain steps and its edge step).
+    side's estimate used (its two gain steps and its edge step). A step that rested
+    within :data:`STOP_MARGIN_DEG` of an end stop ``stops_deg`` [deg] raises
+    :class:`CalibrationError` (the starting estimates were too far from the unit).
     """
+    lo_stop, hi_stop = stops_deg
+    for num, (_, _, y) in sorted(values.items()):
+        theta = limp_home_deg + y
+        if theta < lo_stop + STOP_MARGIN_DEG or theta > hi_stop - STOP_MARGIN_DEG:
+            raise CalibrationError(
+                f"step {num} rested at {theta:.2f} deg, at an end stop ({lo_stop}, {hi_stop} "
+                "deg): the starting estimates are too far from this unit"
+            )
     out = []
     closed = any(g > 0 for _, g, _ in values.values())
     if closed:
