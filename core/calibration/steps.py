@@ -14,15 +14,21 @@ time constant is ≈ 0.15 s) or waste time on the stuck ones.
 
 Friction decides where the steps go. The plate only leaves the dead-zone if a step asks
 for more than the static friction (0.046 V above, 0.31 V below on the nominal unit), and
-from the overlap band around θ0 (±0.4°, where the spring torque falls to zero) it must be
-driven out: steps that target a degree or two stay inside the band, where eq. 5.1 does
-not hold (the truth there is b ≈ 0). So the targets lie well outside the friction band.
-All steps of a side go outwards, each from the previous rest point, so every rest point
-is reached moving away from limp-home and the kinetic friction ``f_c`` shifts them all
-alike: ``y = K (u − b ∓ f_c)``. Eq. 5.2/5.6 (a difference) cancels it; eqs. 5.3/5.4 and
-5.7/5.8 (one point) cannot, so a static step method measures ``b_u + f_cu`` and
-``b_l − f_cl`` — a bias of about f_c/|b| (≈ +3 % above, ≈ −18 % below on the nominal
-unit), which no averaging of the record removes.
+it must be driven out of the overlap band around θ0 (±0.4°, where the spring torque falls
+to zero): steps that target a degree or two stay inside the band, where eq. 5.1 does not
+hold (the truth there is b ≈ 0). So the targets lie outside the friction band, and a
+side's first step is retried further out while the plate stays within ``leave_deg`` of
+θ0 (the starting edge was too small for this unit). All steps of a side go outwards, each
+from the previous rest point, so every rest point is reached moving away from limp-home
+and the kinetic friction ``f_c`` shifts them all alike: ``y = K (u − b ∓ f_c)``. Eq.
+5.2/5.6 (a difference) cancels it; eqs. 5.3/5.4 and 5.7/5.8 (one point) cannot, so a
+static step method measures ``b_u + f_cu`` and ``b_l − f_cl``: |b| too large by about
+f_c/|b| (≈ 3 % above and ≈ 17 % below on the nominal unit, 0.034 V and 0.22 V), which no
+averaging of the record removes. In closed loop the plate coasts a little past the point
+where the drive equals f_c, so the shift is somewhat smaller and varies with the step
+size. The gains carry a second, smaller error: eq. 5.1 is a line and the spring map is
+not (below, the local gain rises from ≈ 14 °/V at the edge to ≈ 21 °/V 10° out), so the
+secant of two steps differs from the line fitted over all the steps' range.
 """
 
 from __future__ import annotations
