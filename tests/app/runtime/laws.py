@@ -41,3 +41,22 @@ class ExplodingLaw(ProportionalLaw):
 def make_p_law(**kwargs: float) -> ProportionalLaw:
     """A factory with the dotted-path signature the runtime expects."""
     return ProportionalLaw(**kwargs)
+
+
+class CurrentLaw(ProportionalLaw):
+    """A law that takes the measured motor current; its telemetry's first field is the
+    current it was given, so the record shows what reached it."""
+
+    measures_current = True
+
+    def update(  # type: ignore[override]
+        self, angle_deg: float, reference_deg: float, current_a: float | None = None
+    ) -> float:
+        u = super().update(angle_deg, reference_deg)
+        got = float("nan") if current_a is None else float(current_a)
+        self.telemetry = (got,) + self.telemetry[1:]
+        return u
+
+
+def make_current_law(**kwargs: float) -> CurrentLaw:
+    return CurrentLaw(**kwargs)

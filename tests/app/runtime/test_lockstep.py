@@ -198,3 +198,21 @@ def test_start_up_error_names_the_driver() -> None:
         assert not rt.is_alive()
     finally:
         rt.close()
+
+
+def test_a_law_that_measures_the_current_gets_the_samples_current() -> None:
+    law = LawSpec("tests.app.runtime.laws:make_current_law", {"kp_v_per_deg": 0.05, "bias_v": 1.1})
+    rt = UnitRuntime(lockstep_config(law=law), name="current")
+    rt.start()
+    try:
+        rt.set_reference(30.0)
+        rt.set_mode("closed_loop")
+        rt.run_ticks(300)
+        recs, _, _ = rt.reader().read_since(0)
+    finally:
+        rt.close()
+    closed = recs[recs["mode"] == Mode.CLOSED_LOOP]
+    assert closed.size > 250
+    # the law saw each sample's own current (the P law's drive makes it nonzero)
+    np.testing.assert_array_equal(closed["compensated_v"], closed["current_a"])
+    assert np.all(np.abs(closed["current_a"][50:]) > 0.05)
