@@ -54,7 +54,7 @@ class CurrentLaw(ProportionalLaw):
     ) -> float:
         u = super().update(angle_deg, reference_deg)
         got = float("nan") if current_a is None else float(current_a)
-        self.telemetry = (got,) + self.telemetry[1:]
+        self.telemetry = (got, *self.telemetry[1:])
         return u
 
 
