@@ -18,7 +18,7 @@ def unit_law(
     temperature_c: float | None = None,
     guard_mode: str | None = None,
 ) -> Any:
-    """The named controller (``thesis`` or ``tuned``) for the simulated unit ``address``;
+    """The named controller (``thesis``, ``tuned``, ``tuned-current``) for the unit ``address``;
     ``guard_mode`` (``refuse`` or ``two-stage``) overrides how references in the guard
     band around the dead-zone are treated."""
     from core.control.factory import make_law
@@ -38,7 +38,11 @@ def unit_law(
         from core.control.law import ControlLaw
 
         law = ControlLaw(
-            law.above, law.below, dead_zone, replace(law.config, guard_mode=guard_mode)
+            law.above,
+            law.below,
+            dead_zone,
+            replace(law.config, guard_mode=guard_mode),
+            inverse=law.inverse,
         )
     # Warm up (JIT-compile) the tick here, at start-up, not in the loop's first tick.
     law.reset(unit.limp_home_deg)
