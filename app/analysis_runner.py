@@ -151,7 +151,7 @@ def build_law(unit: UnitParams, case: LimitCycleCase) -> tuple[ControlLaw, DeadZ
     dz = DeadZone(unit.b_u_v * scale, unit.b_l_v * scale, unit.limp_home_deg + case.offset_deg)
     base = make_law(case.controller, unit, dz, temperature_c=case.temperature_c)
     config = dataclasses.replace(base.config, compensation=case.compensation)
-    return ControlLaw(base.above, base.below, dz, config), dz
+    return ControlLaw(base.above, base.below, dz, config, inverse=base.inverse), dz
 
 
 def predict(law: ControlLaw, unit_true_deg: float, reference_deg: float) -> tuple[str, Any]:
