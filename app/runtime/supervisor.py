@@ -123,6 +123,22 @@ class ExperimentHandle:
         return self._future.result(timeout_s)
 
 
+def _reaped(proc: Any, timeout_s: float) -> bool:
+    """Wait up to ``timeout_s`` until ``proc`` has exited *and* been reaped.
+
+    ``join`` returns as soon as the child's sentinel closes, which can be a moment before
+    the exit status is collectable; ``is_alive`` then still says True. Poll the exit code
+    until it is there.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        proc.join(max(0.0, min(0.05, deadline - time.monotonic())))
+        if proc.exitcode is not None:
+            return True
+        if time.monotonic() >= deadline:
+            return False
+
+
 class UnitRuntime:
     """Supervises one unit's worker process.
 
@@ -200,10 +216,9 @@ class UnitRuntime:
         except RuntimeStartError:
             # a refused worker must not linger: give it 5 s to exit by itself, then kill it
             # and wait for it (a loaded machine can take seconds to tear a process down)
-            proc.join(5)
-            if proc.is_alive():
+            if not _reaped(proc, 5.0):
                 proc.kill()
-                proc.join(30)
+                _reaped(proc, 30.0)
             raise
         except TimeoutError:
             self._kill()
@@ -455,7 +470,7 @@ class UnitRuntime:
         proc = self._proc
         if proc is not None and proc.is_alive():
             proc.kill()
-            proc.join(5)
+            _reaped(proc, 5.0)
 
     def _cleanup_process(self) -> None:
         thread = self._reader_thread
