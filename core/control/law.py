@@ -254,7 +254,7 @@ class ControlLaw:
             tcfg[T.T_H] = c.h_s
             tcfg[T.T_DISCRETE] = 1.0 if c.discrete_feedforward else 0.0
             tcfg[T.T_CURRENT] = 1.0 if c.current_noise_a > 0 else 0.0
-            tcfg[T.T_OBS_RAW] = 1.0 if c.observe_raw_feedforward else 0.0
+            tcfg[T.T_OBS_RAW] = 1.0 if c.current_noise_a > 0 and c.observe_raw_feedforward else 0.0
             tcfg[T.T_DITHER_BAND] = c.dither_band_deg
             self._tcfg = tcfg
             self._ts = np.zeros(T.N_TSTATE)
@@ -393,20 +393,12 @@ class ControlLaw:
 
     def _tick_trajectory(self, angle_deg: float, current_a: float | None) -> float:
         ts = self._ts
-        # no hold while an estimator adapts: a plate held in static friction tells the
-        # disturbance observer about friction, not about the edges (it biased b_l by 6 %)
-        self._tcfg[T.T_HOLD_BAND] = 0.0 if self.estimator is not None else self.config.hold_band_deg
-        # nor the measured current: the estimators read the edges from the voltage the
-        # angle-only observer's ripple works against friction with (the law is then the
-        # angle-only one throughout)
-        quiet = self.estimator is None and self.config.current_noise_a > 0
-        self._tcfg[T.T_CURRENT] = 1.0 if quiet else 0.0
-        self._tcfg[T.T_OBS_RAW] = 1.0 if quiet and self.config.observe_raw_feedforward else 0.0
         if self._reference != ts[T.TS_TARGET]:
             self._retarget(self._reference, float(ts[T.TS_P]))
         return T.tick_trajectory(
             angle_deg,
             math.nan if current_a is None else float(current_a),
+            self.estimator is not None,
             self._cfg,
             self._tcfg,
             self._phi_t,

@@ -388,6 +388,7 @@ def feedforward_step(
 def tick_trajectory(
     y_deg: float,
     i_meas_a: float,
+    adapting: bool,
     law_cfg: np.ndarray,
     tcfg: np.ndarray,
     phi_t: np.ndarray,
@@ -436,7 +437,12 @@ def tick_trajectory(
         lo = min(lo, ebuf[q])
         hi = max(hi, ebuf[q])
     mean_e /= nb
-    band = tcfg[T_HOLD_BAND]
+    # while an estimator adapts: no hold (a plate held in static friction tells the
+    # disturbance observer about friction, not about the edges; it biased b_l by 6 %),
+    # nor the measured current (the estimators read the edges from the voltage the
+    # angle-only observer's ripple works against friction with)
+    band = 0.0 if adapting else tcfg[T_HOLD_BAND]
+    quiet = tcfg[T_CURRENT] != 0.0 and not adapting
     if ts[TS_HELD] != 0.0:
         if not done or abs(mean_e) > tcfg[T_HOLD_RELEASE]:
             ts[TS_HELD] = 0.0
@@ -489,7 +495,7 @@ def tick_trajectory(
     # a plate static friction holds off target below the dead-zone is moved by the
     # angle-only observer, whose noise-driven ripple works the friction like a dither
     stuck_off = done and k >= nb and r < dz - 1.0 and abs(mean_e) > tcfg[T_DITHER_BAND]
-    if tcfg[T_CURRENT] != 0.0 and i_meas_a == i_meas_a and not stuck_off:
+    if quiet and i_meas_a == i_meas_a and not stuck_off:
         # the measured armature current's deviation from the trajectory's demand is the
         # observer's second output (state 2 of the physical basis), with its own gains
         i_d = _demand(p_d, v_d * DEG, a_d * DEG, dz, b_u, b_l, mp, ua, uv, la, lv)[0]
@@ -499,7 +505,7 @@ def tick_trajectory(
     else:
         for q in range(m):
             xh[3, q] = kk[j, q] * innov
-    u_obs = v - vff_raw if tcfg[T_OBS_RAW] != 0.0 else u_a
+    u_obs = v - vff_raw if quiet and tcfg[T_OBS_RAW] != 0.0 else u_a
     for q in range(m):
         acc = gam[j, q] * u_obs + xh[3, q]
         for s in range(m):
