@@ -11,11 +11,12 @@ spring maps with the dead-zone estimates, kinetic friction) is the feed-forward,
 the LQG, designed on the unit's own linearisation 2.5° either side of limp-home
 (physical basis [θ, ω, i], one shared observer whose matrices switch with the
 trajectory's side), regulates only the deviation from the trajectory, with clamping
-anti-windup and feedback of its input-disturbance estimate. Below the dead-zone a
-settled plate's mean voltage is held. On the nominal unit it passes 14 or 15 of the 16
-battery steps depending on the noise seed (seeds 0-4: 14, 15, 14, 14, 15); the misses
-are single items, mostly endings below the dead-zone where static friction and the
-sensor noise decide (see issue 3's notes).
+anti-windup and feedback of its input-disturbance estimate. Below the dead-zone, once
+the trajectory has nearly arrived and static friction holds the plate, knocks position
+it (:func:`core.control.trajectory.position_tick`). On the nominal unit at 20 °C it
+passes 307 of the 320 battery steps over noise seeds 0-19 (seed 0: all 16; seeds 0-4:
+16, 15, 16, 14, 15); the misses are single items above the dead-zone, mostly 16->19.5's
+overshoot (5.3 % against 5 %, of which about 1.4 % is the sensor's noise).
 
 ``tuned-current``: the tuned law with the measured armature current as the observer's
 second output (see :data:`CURRENT_CONFIG` for what it gains and where it loses).
@@ -139,6 +140,7 @@ TUNED_CONFIG = {
     "hold_window": 32,
     "hold_release_deg": 0.07,
     "hold_below_only": True,
+    "knock_band_deg": 0.02,
     "anti_windup": "clamping",
     "shared_observer": True,
 }
@@ -147,13 +149,12 @@ TUNED_CONFIG = {
 #: second output (σ 10 mA; the CAN status frame carries it in 2 mA steps), the observer
 #: fed against the unclipped feed-forward, and the angle-only gains for a plate static
 #: friction holds more than 0.03° off target below the dead-zone. With the unit's true
-#: dead-zone it passes more of the battery (seeds 0-19 at 20 °C: 307/320 against 286;
-#: -40 °C seeds 0-9: 147/160 against 128). With estimated parameters it is fragile: its
-#: observer, pinned by the current, cannot tell an edge error (a torque) from a voltage
-#: one, so little but the slow integrator corrects the offset: with adapted estimates
-#: (b_u +1.1 %, b_l -1.7 %) the through group passes 2-3 of 6 (tuned 6), at -40 °C
-#: (b_u +1.5 %) 3 of 16 steps (tuned 13), and from identified models 8-11 of 16 (tuned
-#: 13-14). Hence ``tuned`` is the default; this one is for units whose dead-zone is known.
+#: dead-zone it passes the whole battery (seeds 0-19 at 20 °C: 320/320, tuned 307). With
+#: estimated parameters it is fragile: its observer, pinned by the current, cannot tell
+#: an edge error (a torque) from a voltage one, so little but the slow integrator
+#: corrects the offset (measured before positioning: adapted estimates, b_u +1.1 %, b_l -1.7 %,
+#: left the through group at 2-3 of 6). Hence ``tuned`` is the default; this one is for
+#: units whose dead-zone is known.
 CURRENT_CONFIG = {
     "current_noise_a": 0.01,
     "observe_raw_feedforward": True,

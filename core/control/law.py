@@ -102,6 +102,14 @@ class LawConfig:
         static friction holds further than this from the target is moved with the
         angle-only observer gains, whose noise-driven voltage ripple works the friction
         like a dither (the measured-current gains are quiet and would leave it there)
+    knock_band_deg : when > 0, impulsive positioning below the dead-zone replaces the
+        hold: once the trajectory has (nearly) arrived and the plate has stopped, it is
+        held at the model's friction-free holding voltage, and while its averaged error
+        is beyond this band, bipolar pulses knock it toward the target (trajectory law)
+    knock_width : samples of each polarity of a knock (``+A`` then ``-A``)
+    knock_wait : samples averaged after a knock before the next may follow
+    knock_gain : the first knock's amplitude, as a multiple of the pulse that just
+        reaches the estimated static friction (the amplitude then learns from results)
     """
 
     compensation: str = "hard"
@@ -133,6 +141,10 @@ class LawConfig:
     current_noise_a: float = 0.0
     observe_raw_feedforward: bool = False
     dither_band_deg: float = 1e9
+    knock_band_deg: float = 0.0
+    knock_width: int = 2
+    knock_wait: int = 14
+    knock_gain: float = 1.3
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -151,6 +163,18 @@ class LawConfig:
                 f"trajectory_rad_s={self.trajectory_rad_s} must be >= 0 and "
                 f"trajectory_step_deg={self.trajectory_step_deg} positive"
             )
+        if self.knock_band_deg < 0 or self.knock_width < 1 or self.knock_wait < 2:
+            raise ValueError(
+                f"knock_band_deg={self.knock_band_deg} must be >= 0, knock_width="
+                f"{self.knock_width} >= 1 and knock_wait={self.knock_wait} >= 2"
+            )
+        if self.knock_band_deg > 0 and self.hold_window < 16:
+            raise ValueError(
+                f"hold_window={self.hold_window}: positioning (knock_band_deg > 0) needs "
+                "at least 16 samples to see that the plate has stopped"
+            )
+        if self.knock_gain <= 0:
+            raise ValueError(f"knock_gain must be positive, got {self.knock_gain}")
         if self.hold_window < 2 or self.hold_release_deg < self.hold_band_deg:
             raise ValueError(
                 f"hold_window={self.hold_window} must be >= 2 and hold_release_deg="
@@ -256,6 +280,10 @@ class ControlLaw:
             tcfg[T.T_CURRENT] = 1.0 if c.current_noise_a > 0 else 0.0
             tcfg[T.T_OBS_RAW] = 1.0 if c.current_noise_a > 0 and c.observe_raw_feedforward else 0.0
             tcfg[T.T_DITHER_BAND] = c.dither_band_deg
+            tcfg[T.T_KNOCK_BAND] = c.knock_band_deg
+            tcfg[T.T_KNOCK_WIDTH] = c.knock_width
+            tcfg[T.T_KNOCK_WAIT] = c.knock_wait
+            tcfg[T.T_KNOCK_GAIN] = c.knock_gain
             self._tcfg = tcfg
             self._ts = np.zeros(T.N_TSTATE)
             self._ebuf = np.zeros(c.hold_window)
@@ -296,6 +324,7 @@ class ControlLaw:
         self._phi_t, self._gam_t = T.trajectory_matrices(w, c.h_s)
         self._ts[T.TS_TARGET] = target_deg
         self._ts[T.TS_HELD] = 0.0
+        self._ts[T.TS_KMODE] = 0.0
         self._ts[T.TS_K] = 0.0
         self._ebuf[:] = 0.0
 
@@ -459,9 +488,20 @@ class ControlLaw:
 
     @property
     def holding(self) -> bool:
-        """True while the trajectory law holds a stuck plate's voltage (see
-        :mod:`core.control.trajectory`)."""
-        return self._trajectory and bool(self._ts[T.TS_HELD] != 0.0)
+        """True while the trajectory law holds a stuck plate's voltage, or positions it
+        by knocks (see :mod:`core.control.trajectory`)."""
+        return self._trajectory and bool(self._ts[T.TS_HELD] != 0.0 or self.positioning)
+
+    @property
+    def positioning(self) -> bool:
+        """True while the trajectory law positions a plate static friction holds below
+        the dead-zone by knocks (:func:`core.control.trajectory.position_tick`)."""
+        return self._trajectory and bool(self._ts[T.TS_KMODE] != 0.0)
+
+    @property
+    def knock_amplitude_v(self) -> float:
+        """The positioning's learnt knock amplitude [V] (0 before the first knock)."""
+        return float(self._ts[T.TS_KAMP]) if self._trajectory else 0.0
 
     @property
     def compensation_v(self) -> float:

@@ -20,11 +20,18 @@ feed-forward, so the loop's own gains need not make the step: they correct what 
 model does not know (friction's stick-slip, gain errors, noise).
 
 Static friction below the dead-zone (seven times that above) makes the last hundredth of
-a degree a stick-slip lottery under noise: a stuck plate is pushed until it breaks away,
-and jumps. The *hold*: once the trajectory has arrived and the mean error over a window
-is within ``hold_band_deg``, the loop holds the window's mean voltage (the plate is stuck
-there, so friction keeps it); any reference change or a mean error beyond
-``hold_release_deg`` releases it, bumplessly (the controller's states were frozen).
+a degree a stick-slip lottery for a feedback loop: a stuck plate is pushed until it
+breaks away, and jumps 0.05–0.1° (the loop sees the motion only through the noisy angle
+while the excess of static over kinetic friction accelerates it). *Positioning*
+(:func:`position_tick`) takes over from the loop once the trajectory has nearly arrived
+and the plate has stopped: it holds the plate at the model's friction-free holding
+voltage for its angle (the middle of its friction band, so it stays put), and while the
+averaged error is beyond ``knock_band_deg`` it knocks the plate toward the target with
+bipolar pulses (``+A`` for two samples, then ``-A`` for two, which takes the armature
+current back): the excess torque lasts about a millisecond, so a knock moves the plate
+0.001–0.06° where a breakaway under feedback moved it 0.05–0.1°. The amplitude starts
+just above the estimated static friction and learns from each knock's result. The older
+*hold* (hold a settled plate's mean voltage) remains for laws without positioning.
 """
 
 from __future__ import annotations
@@ -53,11 +60,49 @@ N_MODEL = 10
     T_CURRENT,
     T_OBS_RAW,
     T_DITHER_BAND,
-) = range(9)
-N_TCONFIG = 9
-# trajectory / hold state
-(TS_P, TS_V, TS_A, TS_J, TS_TARGET, TS_HELD, TS_VHOLD, TS_K, TS_COMP, TS_FF) = range(10)
-N_TSTATE = 10
+    T_KNOCK_BAND,
+    T_KNOCK_WIDTH,
+    T_KNOCK_WAIT,
+    T_KNOCK_GAIN,
+) = range(13)
+N_TCONFIG = 13
+# trajectory / hold / positioning state
+(
+    TS_P,
+    TS_V,
+    TS_A,
+    TS_J,
+    TS_TARGET,
+    TS_HELD,
+    TS_VHOLD,
+    TS_K,
+    TS_COMP,
+    TS_FF,
+    TS_KMODE,
+    TS_KSEQ,
+    TS_KCNT,
+    TS_KSIGN,
+    TS_KBASE,
+    TS_KAMP,
+    TS_KE0,
+    TS_KSUM,
+) = range(18)
+N_TSTATE = 18
+#: a stuck plate moves when the motor's current exceeds this many times the kinetic
+#: friction (the static friction; the thesis' Table 1: 0.31 / 0.22 V below, 0.046 / 0.034 V above)
+STATIC_PER_KINETIC = 1.4
+#: positioning: a knock's result below this [deg] counts as no motion
+KNOCK_NO_MOTION_DEG = 0.004
+#: samples after a knock before the plate's rest position is averaged
+KNOCK_SETTLE = 3
+#: positioning starts once the trajectory is this close to the target [deg, deg/s] and
+#: the means of the last two sets of this many samples differ by less than KNOCK_STILL_DEG
+KNOCK_NEAR_DEG = 0.05
+KNOCK_NEAR_DEG_S = 5.0
+KNOCK_STILL = 8
+KNOCK_STILL_DEG = 0.012
+#: positioning leaves for the loop when the plate is further than this from the target [deg]
+KNOCK_RELEASE_DEG = 0.3
 
 
 @dataclass(frozen=True)
@@ -385,6 +430,88 @@ def feedforward_step(
 
 
 @njit(cache=True)
+def knock_amplitude(w: int, h_s: float, p: np.ndarray, gain: float) -> float:
+    """First knock's amplitude [V]: ``gain`` times the pulse that just brings the
+    armature current to the static friction below the dead-zone from a plate held at the
+    centre of its friction band (``w`` samples of ``+A`` raise the current by
+    ``A (1 - e^(-w h R/L)) / R``)."""
+    rise = 1.0 - math.exp(-w * h_s * p[M_R] / p[M_L])
+    return gain * STATIC_PER_KINETIC * p[M_FL] / rise
+
+
+@njit(cache=True)
+def position_tick(
+    y_deg: float,
+    tcfg: np.ndarray,
+    ts: np.ndarray,
+    ebuf: np.ndarray,
+    k: int,
+    dz: float,
+    b_u: float,
+    b_l: float,
+    mp: np.ndarray,
+    ua: np.ndarray,
+    uv: np.ndarray,
+    la: np.ndarray,
+    lv: np.ndarray,
+) -> float:
+    """One tick of impulsive positioning of a plate static friction holds off target.
+
+    The plate is held at the centre of its friction band (the model's friction-free
+    holding voltage at its angle), so it stays where it is; while the mean error over
+    the last samples is beyond ``T_KNOCK_BAND``, a bipolar pulse (``+A`` for ``w``
+    samples, then ``-A`` for ``w``, which takes the armature current back) knocks it
+    toward the target, and the next knock waits until the plate has stopped and its
+    position has been averaged. The amplitude learns from each knock's result (no
+    motion: larger; past the target: smaller; short: a little larger) and is kept
+    across steps, so the unit's own static friction sets it.
+    """
+    w = int(tcfg[T_KNOCK_WIDTH])
+    nw = int(tcfg[T_KNOCK_WAIT])
+    vmax = tcfg[T_VMAX]
+    seq = int(ts[TS_KSEQ])
+    if seq > 0:
+        a = ts[TS_KAMP] * ts[TS_KSIGN]
+        v = ts[TS_KBASE] + (a if seq > w else -a)
+        ts[TS_KSEQ] = seq - 1.0
+        ts[TS_KCNT] = 0.0
+        ts[TS_KSUM] = 0.0
+        return min(vmax, max(-vmax, v))
+    # the plate's mean error since it stopped (a few samples after the knock), over a
+    # growing window: the longer it rests, the surer the estimate
+    settle = KNOCK_SETTLE
+    ts[TS_KCNT] += 1.0
+    cnt = int(ts[TS_KCNT])
+    if cnt > settle:
+        ts[TS_KSUM] += y_deg - ts[TS_TARGET]
+    if cnt < settle + nw:
+        return ts[TS_KBASE]
+    e = ts[TS_KSUM] / (cnt - settle)
+    e0 = ts[TS_KE0]
+    band = tcfg[T_KNOCK_BAND]
+    if e0 == e0:
+        moved = (e - e0) * ts[TS_KSIGN]
+        if moved < KNOCK_NO_MOTION_DEG:
+            ts[TS_KAMP] *= 1.2
+        elif abs(e) > band and e * e0 < 0.0:
+            ts[TS_KAMP] *= 0.85
+        elif abs(e) > band:
+            ts[TS_KAMP] *= 1.05
+        ts[TS_KE0] = math.nan
+    if abs(e) <= band:
+        return ts[TS_KBASE]
+    ts[TS_KCNT] = 0.0
+    ts[TS_KSUM] = 0.0
+    # the plate moved a little: the holding voltage at its new angle
+    ts[TS_KBASE], _, _ = spring_voltage(ts[TS_TARGET] + e - dz, b_u, b_l, mp, ua, uv, la, lv)
+    ts[TS_KSIGN] = -1.0 if e > 0.0 else 1.0
+    ts[TS_KE0] = e
+    ts[TS_KSEQ] = 2.0 * w - 1.0
+    v = ts[TS_KBASE] + ts[TS_KAMP] * ts[TS_KSIGN]
+    return min(vmax, max(-vmax, v))
+
+
+@njit(cache=True)
 def tick_trajectory(
     y_deg: float,
     i_meas_a: float,
@@ -441,8 +568,51 @@ def tick_trajectory(
     # disturbance observer about friction, not about the edges; it biased b_l by 6 %),
     # nor the measured current (the estimators read the edges from the voltage the
     # angle-only observer's ripple works against friction with)
-    band = 0.0 if adapting else tcfg[T_HOLD_BAND]
+    kband = 0.0 if adapting else tcfg[T_KNOCK_BAND]
+    band = 0.0 if adapting or kband > 0.0 else tcfg[T_HOLD_BAND]
     quiet = tcfg[T_CURRENT] != 0.0 and not adapting
+    # impulsive positioning below the dead-zone, once the trajectory has (nearly) arrived
+    # and the plate has stopped (the newer and older halves of its last samples agree)
+    if ts[TS_KMODE] != 0.0:
+        if kband == 0.0 or abs(mean_e) > KNOCK_RELEASE_DEG:
+            ts[TS_KMODE] = 0.0
+    elif (
+        kband > 0.0
+        and k >= 2 * KNOCK_STILL
+        and r < dz - 1.0
+        and abs(r - ts[TS_P]) < KNOCK_NEAR_DEG
+        and abs(ts[TS_V]) < KNOCK_NEAR_DEG_S
+    ):
+        half = KNOCK_STILL
+        old_half = 0.0
+        new_half = 0.0
+        lo2 = 1e9
+        hi2 = -1e9
+        for q in range(half):
+            a_new = ebuf[(k - q) % nb]
+            a_old = ebuf[(k - half - q) % nb]
+            new_half += a_new
+            old_half += a_old
+            lo2 = min(lo2, a_new, a_old)
+            hi2 = max(hi2, a_new, a_old)
+        if (
+            abs(new_half - old_half) / half < KNOCK_STILL_DEG
+            and hi2 - lo2 < 0.12
+            and abs(new_half / half) < KNOCK_RELEASE_DEG
+        ):
+            ts[TS_KMODE] = 1.0
+            ts[TS_KSEQ] = 0.0
+            # the window's newer half is the first estimate of where it rests
+            ts[TS_KCNT] = KNOCK_SETTLE + half
+            ts[TS_KSUM] = new_half
+            ts[TS_KE0] = math.nan
+            if ts[TS_KAMP] == 0.0:
+                ts[TS_KAMP] = knock_amplitude(
+                    int(tcfg[T_KNOCK_WIDTH]), tcfg[T_H], mp, tcfg[T_KNOCK_GAIN]
+                )
+            ts[TS_KBASE], _, _ = spring_voltage(
+                r + new_half / half - dz, b_u, b_l, mp, ua, uv, la, lv
+            )
     if ts[TS_HELD] != 0.0:
         if not done or abs(mean_e) > tcfg[T_HOLD_RELEASE]:
             ts[TS_HELD] = 0.0
@@ -469,6 +639,10 @@ def tick_trajectory(
     if ts[TS_HELD] != 0.0:
         st[S_V] = ts[TS_VHOLD]
         return ts[TS_VHOLD]
+    if ts[TS_KMODE] != 0.0:
+        v = position_tick(y_deg, tcfg, ts, ebuf, k, dz, b_u, b_l, mp, ua, uv, la, lv)
+        st[S_V] = v
+        return v
     vmax = tcfg[T_VMAX]
     if tcfg[T_DISCRETE] != 0.0:
         pair[0, 0], pair[0, 1], pair[0, 2] = p_d, v_d, a_d

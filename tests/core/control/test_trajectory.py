@@ -178,12 +178,12 @@ def test_the_hold_engages_below_only_and_releases_bumplessly():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
-def test_the_tuned_law_passes_at_least_14_of_16_battery_steps(seed):
-    """Measured on seeds 0-4: 14, 15, 14, 14, 15 (the misses are single items, mostly
-    endings below the dead-zone where static friction and noise decide; see issue 3)."""
+@pytest.mark.parametrize(("seed", "least"), [(0, 16), (1, 15), (2, 16), (3, 14), (4, 15)])
+def test_the_tuned_law_passes_the_battery_on_the_nominal_unit(seed, least):
+    """Measured on seeds 0-4: 16, 15, 16, 14, 15 (seeds 0-19: 307 of 320; the misses are
+    single items above the dead-zone, mostly 16->19.5's overshoot, 5.3 % against 5 %)."""
     unit = nominal_unit()
     dz = DeadZone(unit.b_u_v, unit.b_l_v, unit.limp_home_deg)
     result = run_battery(SimulatedThrottle(unit, seed=seed), make_law("tuned", unit, dz))
     fails = [(s.from_deg, s.to_deg, [f.item for f in s.metrics.fails]) for s in result.steps]
-    assert result.passed >= 14, [f for f in fails if f[2]]
+    assert result.passed >= least, [f for f in fails if f[2]]
