@@ -14,9 +14,9 @@ trajectory's side), regulates only the deviation from the trajectory, with clamp
 anti-windup and feedback of its input-disturbance estimate. Below the dead-zone, once
 the trajectory has nearly arrived and static friction holds the plate, knocks position
 it (:func:`core.control.trajectory.position_tick`). On the nominal unit at 20 °C it
-passes 307 of the 320 battery steps over noise seeds 0-19 (seed 0: all 16; seeds 0-4:
-16, 15, 16, 14, 15); the misses are single items above the dead-zone, mostly 16->19.5's
-overshoot (5.3 % against 5 %, of which about 1.4 % is the sensor's noise).
+passes 308 of the 320 battery steps over noise seeds 0-19 (seed 0: all 16; seeds 0-4:
+16, 15, 16, 15, 15); the misses are single items, mostly through the dead-zone
+(16->19.5's overshoot, 5.3 % against 5 %, of which about 1.4 % is the sensor's noise).
 
 ``tuned-current``: the tuned law with the measured armature current as the observer's
 second output (see :data:`CURRENT_CONFIG` for what it gains and where it loses).
@@ -141,6 +141,8 @@ TUNED_CONFIG = {
     "hold_release_deg": 0.07,
     "hold_below_only": True,
     "knock_band_deg": 0.02,
+    "knock_short_band_deg": 0.035,
+    "feedforward_band_min_deg": 0.4,
     "anti_windup": "clamping",
     "shared_observer": True,
 }
@@ -149,7 +151,7 @@ TUNED_CONFIG = {
 #: second output (σ 10 mA; the CAN status frame carries it in 2 mA steps), the observer
 #: fed against the unclipped feed-forward, and the angle-only gains for a plate static
 #: friction holds more than 0.03° off target below the dead-zone. With the unit's true
-#: dead-zone it passes the whole battery (seeds 0-19 at 20 °C: 320/320, tuned 307). With
+#: dead-zone it passes the whole battery (seeds 0-19 at 20 °C: 320/320, tuned 308). With
 #: estimated parameters it is fragile: its observer, pinned by the current, cannot tell
 #: an edge error (a torque) from a voltage one, so little but the slow integrator
 #: corrects the offset (measured before positioning: adapted estimates, b_u +1.1 %, b_l -1.7 %,

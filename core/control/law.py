@@ -108,8 +108,16 @@ class LawConfig:
         is beyond this band, bipolar pulses knock it toward the target (trajectory law)
     knock_width : samples of each polarity of a knock (``+A`` then ``-A``)
     knock_wait : samples averaged after a knock before the next may follow
+    knock_short_band_deg : the band for a plate resting short of the target (where a
+        knock risks overshoot), when wider than ``knock_band_deg``
     knock_gain : the first knock's amplitude, as a multiple of the pulse that just
         reaches the estimated static friction (the amplitude then learns from results)
+    feedforward_band_min_deg : the feed-forward flips the springs' preloads over at
+        least this half-width around the dead-zone position, even where the unit's
+        overlap band is narrower (trajectory law): the armature cannot flip its current
+        by the two preloads (about 1 A) faster than ``L ΔI / 12 V`` ≈ 6 ms, so a flip
+        demanded within a narrow band is clipped and leaves the plate stuck at the
+        dead-zone while the trajectory moves on
     """
 
     compensation: str = "hard"
@@ -145,6 +153,8 @@ class LawConfig:
     knock_width: int = 2
     knock_wait: int = 14
     knock_gain: float = 1.3
+    knock_short_band_deg: float = 0.0
+    feedforward_band_min_deg: float = 0.0
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -270,6 +280,7 @@ class ControlLaw:
             if self.inverse is None:
                 raise ValueError("trajectory_rad_s is set but the law has no inverse model")
             self._mp, self._ua, self._uv, self._la, self._lv = self.inverse.pack()
+            self._mp[T.M_BAND] = max(self._mp[T.M_BAND], c.feedforward_band_min_deg)
             tcfg = np.zeros(T.N_TCONFIG)
             tcfg[T.T_VMAX] = c.voltage_limit_v
             tcfg[T.T_HOLD_BAND] = c.hold_band_deg
@@ -284,6 +295,7 @@ class ControlLaw:
             tcfg[T.T_KNOCK_WIDTH] = c.knock_width
             tcfg[T.T_KNOCK_WAIT] = c.knock_wait
             tcfg[T.T_KNOCK_GAIN] = c.knock_gain
+            tcfg[T.T_KNOCK_SHORT] = c.knock_short_band_deg
             self._tcfg = tcfg
             self._ts = np.zeros(T.N_TSTATE)
             self._ebuf = np.zeros(c.hold_window)
@@ -323,6 +335,7 @@ class ControlLaw:
         )
         self._phi_t, self._gam_t = T.trajectory_matrices(w, c.h_s)
         self._ts[T.TS_TARGET] = target_deg
+        self._ts[T.TS_DIR] = 1.0 if target_deg >= from_deg else -1.0
         self._ts[T.TS_HELD] = 0.0
         self._ts[T.TS_KMODE] = 0.0
         self._ts[T.TS_K] = 0.0

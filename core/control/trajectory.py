@@ -26,7 +26,8 @@ while the excess of static over kinetic friction accelerates it). *Positioning*
 (:func:`position_tick`) takes over from the loop once the trajectory has nearly arrived
 and the plate has stopped: it holds the plate at the model's friction-free holding
 voltage for its angle (the middle of its friction band, so it stays put), and while the
-averaged error is beyond ``knock_band_deg`` it knocks the plate toward the target with
+averaged error is beyond ``knock_band_deg`` (``knock_short_band_deg`` short of the
+target, where a knock risks overshoot) it knocks the plate toward the target with
 bipolar pulses (``+A`` for two samples, then ``-A`` for two, which takes the armature
 current back): the excess torque lasts about a millisecond, so a knock moves the plate
 0.001–0.06° where a breakaway under feedback moved it 0.05–0.1°. The amplitude starts
@@ -64,8 +65,9 @@ N_MODEL = 10
     T_KNOCK_WIDTH,
     T_KNOCK_WAIT,
     T_KNOCK_GAIN,
-) = range(13)
-N_TCONFIG = 13
+    T_KNOCK_SHORT,
+) = range(14)
+N_TCONFIG = 14
 # trajectory / hold / positioning state
 (
     TS_P,
@@ -86,8 +88,9 @@ N_TCONFIG = 13
     TS_KAMP,
     TS_KE0,
     TS_KSUM,
-) = range(18)
-N_TSTATE = 18
+    TS_DIR,
+) = range(19)
+N_TSTATE = 19
 #: a stuck plate moves when the motor's current exceeds this many times the kinetic
 #: friction (the static friction; the thesis' Table 1: 0.31 / 0.22 V below, 0.046 / 0.034 V above)
 STATIC_PER_KINETIC = 1.4
@@ -471,12 +474,12 @@ def position_tick(
     vmax = tcfg[T_VMAX]
     seq = int(ts[TS_KSEQ])
     if seq > 0:
-        a = ts[TS_KAMP] * ts[TS_KSIGN]
+        a = _knock(ts, vmax) * ts[TS_KSIGN]
         v = ts[TS_KBASE] + (a if seq > w else -a)
         ts[TS_KSEQ] = seq - 1.0
         ts[TS_KCNT] = 0.0
         ts[TS_KSUM] = 0.0
-        return min(vmax, max(-vmax, v))
+        return v
     # the plate's mean error since it stopped (a few samples after the knock), over a
     # growing window: the longer it rests, the surer the estimate
     settle = KNOCK_SETTLE
@@ -492,12 +495,18 @@ def position_tick(
     if e0 == e0:
         moved = (e - e0) * ts[TS_KSIGN]
         if moved < KNOCK_NO_MOTION_DEG:
-            ts[TS_KAMP] *= 1.2
+            ts[TS_KAMP] = min(vmax, 1.2 * ts[TS_KAMP])
         elif abs(e) > band and e * e0 < 0.0:
-            ts[TS_KAMP] *= 0.85
+            # past the target: the move grows steeply with the amplitude's excess over
+            # the friction's threshold, so a moderate step back
+            ts[TS_KAMP] *= 0.8 if moved > 2.0 * abs(e0) else 0.9
         elif abs(e) > band:
             ts[TS_KAMP] *= 1.05
         ts[TS_KE0] = math.nan
+    # short of the target, a knock risks overshoot (a knock moves the plate 0.03-0.06°
+    # and SPEC §2 allows 5 % of a 1.5° step): there the band is KNOCK_SHORT_BAND_DEG
+    if e * ts[TS_DIR] < 0.0:
+        band = max(band, tcfg[T_KNOCK_SHORT])
     if abs(e) <= band:
         return ts[TS_KBASE]
     ts[TS_KCNT] = 0.0
@@ -507,8 +516,14 @@ def position_tick(
     ts[TS_KSIGN] = -1.0 if e > 0.0 else 1.0
     ts[TS_KE0] = e
     ts[TS_KSEQ] = 2.0 * w - 1.0
-    v = ts[TS_KBASE] + ts[TS_KAMP] * ts[TS_KSIGN]
-    return min(vmax, max(-vmax, v))
+    return ts[TS_KBASE] + _knock(ts, vmax) * ts[TS_KSIGN]
+
+
+@njit(cache=True, inline="always")
+def _knock(ts: np.ndarray, vmax: float) -> float:
+    """The knock's amplitude [V], limited so that neither polarity saturates (a clipped
+    half would leave a net current impulse, and push the plate the wrong way)."""
+    return max(0.0, min(ts[TS_KAMP], vmax - abs(ts[TS_KBASE])))
 
 
 @njit(cache=True)

@@ -178,10 +178,11 @@ def test_the_hold_engages_below_only_and_releases_bumplessly():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("seed", "least"), [(0, 16), (1, 15), (2, 16), (3, 14), (4, 15)])
+@pytest.mark.parametrize(("seed", "least"), [(0, 16), (1, 15), (2, 16), (3, 15), (4, 15)])
 def test_the_tuned_law_passes_the_battery_on_the_nominal_unit(seed, least):
-    """Measured on seeds 0-4: 16, 15, 16, 14, 15 (seeds 0-19: 307 of 320; the misses are
-    single items above the dead-zone, mostly 16->19.5's overshoot, 5.3 % against 5 %)."""
+    """Measured on seeds 0-4: 16, 15, 16, 15, 15 (seeds 0-19: 308 of 320; the misses are
+    single items, mostly through the dead-zone: 16->19.5's overshoot, 5.3 % against 5 %
+    of which about 1.4 % is the sensor's noise)."""
     unit = nominal_unit()
     dz = DeadZone(unit.b_u_v, unit.b_l_v, unit.limp_home_deg)
     result = run_battery(SimulatedThrottle(unit, seed=seed), make_law("tuned", unit, dz))
