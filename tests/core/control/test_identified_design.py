@@ -28,11 +28,16 @@ def test_basis_change_keeps_the_transfer_function_and_reaches_the_template():
 @pytest.mark.slow
 def test_tuned_controller_from_the_identification_alone_runs_the_battery():
     """Models, edges, static map and friction all from the identification (never the
-    unit's parameters): measured 13, 14 and 14 of 16 on noise seeds 0-2, against 14, 15
-    and 14 for the same controller given the unit's own physics."""
+    unit's parameters). Measured on noise seeds 0-5: 14, 15, 15, 14, 14, 14 of 16; the
+    above and below groups pass on seeds 0, 1, 2 and 4 (on 3 and 5, 20->22's step time
+    is 20.7 and 20.2 ms against 20); the misses are through the dead-zone, mostly
+    19.5->16's step time (about 50 ms against 40: the identified inverse model crosses
+    the preloads later than the unit's own)."""
     unit = nominal_unit()
     result = identify(SimulatedThrottle(unit, seed=1), seed=0)
     law = tuned_law_from_identification(result)
     res = run_battery(SimulatedThrottle(unit, seed=0), law)
-    assert res.group_passed("above"), [s.to_dict()["fails"] for s in res.steps]
-    assert res.passed >= 13, [s.to_dict()["fails"] for s in res.steps]
+    fails = [s.to_dict()["fails"] for s in res.steps]
+    assert res.group_passed("above"), fails
+    assert res.group_passed("below"), fails
+    assert res.passed >= 14, fails
