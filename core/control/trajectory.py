@@ -104,6 +104,9 @@ KNOCK_NEAR_DEG = 0.05
 KNOCK_NEAR_DEG_S = 5.0
 KNOCK_STILL = 8
 KNOCK_STILL_DEG = 0.012
+#: positioning works below this distance under the dead-zone position [deg] (outside
+#: the overlap band, where one spring alone holds the plate)
+KNOCK_DZ_MARGIN_DEG = 0.6
 #: positioning leaves for the loop when the plate is further than this from the target [deg]
 KNOCK_RELEASE_DEG = 0.3
 
@@ -594,7 +597,7 @@ def tick_trajectory(
     elif (
         kband > 0.0
         and k >= 2 * KNOCK_STILL
-        and r < dz - 1.0
+        and r < dz - KNOCK_DZ_MARGIN_DEG
         and abs(r - ts[TS_P]) < KNOCK_NEAR_DEG
         and abs(ts[TS_V]) < KNOCK_NEAR_DEG_S
     ):
