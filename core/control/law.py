@@ -178,10 +178,11 @@ class LawConfig:
                 f"knock_band_deg={self.knock_band_deg} must be >= 0, knock_width="
                 f"{self.knock_width} >= 1 and knock_wait={self.knock_wait} >= 2"
             )
-        if self.knock_band_deg > 0 and self.hold_window < 16:
+        still = 2 * T.KNOCK_STILL
+        if self.knock_band_deg > 0 and self.hold_window < still:
             raise ValueError(
                 f"hold_window={self.hold_window}: positioning (knock_band_deg > 0) needs "
-                "at least 16 samples to see that the plate has stopped"
+                f"at least {still} samples to see that the plate has stopped"
             )
         if self.knock_gain <= 0:
             raise ValueError(f"knock_gain must be positive, got {self.knock_gain}")

@@ -450,8 +450,6 @@ def position_tick(
     y_deg: float,
     tcfg: np.ndarray,
     ts: np.ndarray,
-    ebuf: np.ndarray,
-    k: int,
     dz: float,
     b_u: float,
     b_l: float,
@@ -485,14 +483,13 @@ def position_tick(
         return v
     # the plate's mean error since it stopped (a few samples after the knock), over a
     # growing window: the longer it rests, the surer the estimate
-    settle = KNOCK_SETTLE
     ts[TS_KCNT] += 1.0
     cnt = int(ts[TS_KCNT])
-    if cnt > settle:
+    if cnt > KNOCK_SETTLE:
         ts[TS_KSUM] += y_deg - ts[TS_TARGET]
-    if cnt < settle + nw:
+    if cnt < KNOCK_SETTLE + nw:
         return ts[TS_KBASE]
-    e = ts[TS_KSUM] / (cnt - settle)
+    e = ts[TS_KSUM] / (cnt - KNOCK_SETTLE)
     e0 = ts[TS_KE0]
     band = tcfg[T_KNOCK_BAND]
     if e0 == e0:
@@ -658,7 +655,7 @@ def tick_trajectory(
         st[S_V] = ts[TS_VHOLD]
         return ts[TS_VHOLD]
     if ts[TS_KMODE] != 0.0:
-        v = position_tick(y_deg, tcfg, ts, ebuf, k, dz, b_u, b_l, mp, ua, uv, la, lv)
+        v = position_tick(y_deg, tcfg, ts, dz, b_u, b_l, mp, ua, uv, la, lv)
         st[S_V] = v
         return v
     vmax = tcfg[T_VMAX]
