@@ -61,8 +61,16 @@ TUNED_WEIGHTS = {
 }
 
 
-def _tuned_weights(region: str) -> LqgWeights:
-    w = TUNED_WEIGHTS[region]
+#: ``tuned-current``'s state weights: with the measured current pinning the armature's
+#: estimate, the loop may brake harder (stronger angle and speed weights)
+CURRENT_WEIGHTS = {
+    "above": {**TUNED_WEIGHTS["above"], "theta": 16.0, "omega": 3e-3},
+    "below": {**TUNED_WEIGHTS["below"], "theta": 16.0, "omega": 6e-3},
+}
+
+
+def _tuned_weights(region: str, table: dict[str, dict[str, float]] | None = None) -> LqgWeights:
+    w = (table or TUNED_WEIGHTS)[region]
     ctrl = ControllerWeights.make(
         Q1=[w["theta"] * _R2D**2, w["omega"] * _R2D**2, 0.0, w["integral"]],
         Q2=1.0,
@@ -81,14 +89,17 @@ def _tuned_weights(region: str) -> LqgWeights:
 
 
 def tuned_designs(
-    unit: UnitParams, temperature_c: float | None = None, offset_deg: float = 2.5
+    unit: UnitParams,
+    temperature_c: float | None = None,
+    offset_deg: float = 2.5,
+    weights: dict[str, dict[str, float]] | None = None,
 ) -> tuple[LqgDesign, LqgDesign]:
     """LQG designs on the unit's linearisation ``offset_deg`` above and below limp-home."""
     out = []
     for region, off in (("above", offset_deg), ("below", -offset_deg)):
         lin = linearize_discrete(unit, unit.limp_home_deg + off, 1e-3, temperature_c)
         model = make_model(lin.A, lin.B, lin.C, 0.0, 1e-3)
-        out.append(design_lqg(model, _tuned_weights(region)))
+        out.append(design_lqg(model, _tuned_weights(region, weights)))
     return out[0], out[1]
 
 
@@ -133,6 +144,7 @@ def tuned_designs_from_models(
 
 
 TUNED_CONFIG = {
+    "guard_band_deg": 0.0,
     "trajectory_rad_s": 300.0,
     "trajectory_step_deg": 3.0,
     "trajectory_exponent": 0.5,
@@ -161,6 +173,10 @@ CURRENT_CONFIG = {
     "current_noise_a": 0.01,
     "observe_raw_feedforward": True,
     "dither_band_deg": 0.03,
+    "torque_disturbance": True,
+    "current_disturbance_noise": 0.001,
+    "crossing_stop": True,
+    "feedforward_band_min_deg": 0.0,
 }
 
 
@@ -219,7 +235,7 @@ def make_law(
         inverse = InverseModel.from_unit(unit, temperature_c)
         return ControlLaw(above, below, dead_zone, cfg, inverse=inverse)
     if name == "tuned-current":
-        above, below = tuned_designs(unit, temperature_c)
+        above, below = tuned_designs(unit, temperature_c, weights=CURRENT_WEIGHTS)
         options = {**TUNED_CONFIG, **CURRENT_CONFIG}
         cfg = LawConfig(voltage_limit_v=unit.voltage_limit_v, **options)  # type: ignore[arg-type]
         inverse = InverseModel.from_unit(unit, temperature_c)

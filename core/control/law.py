@@ -155,6 +155,9 @@ class LawConfig:
     knock_gain: float = 1.3
     knock_short_band_deg: float = 0.0
     feedforward_band_min_deg: float = 0.0
+    torque_disturbance: bool = False
+    current_disturbance_noise: float = 0.0
+    crossing_stop: bool = False
     h_s: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -247,6 +250,7 @@ class ControlLaw:
             self._ll[j] = np.asarray(d.L).ravel()
             self._nx[j], self._nu[j] = _steady_state(d)
         self._kkc = np.zeros((2, 2, m))
+        self._phic = self._phi.copy()
         if self.config.current_noise_a > 0:
             self._current_observer()
         self._xh = np.zeros((4, m))
@@ -297,6 +301,8 @@ class ControlLaw:
             tcfg[T.T_KNOCK_WAIT] = c.knock_wait
             tcfg[T.T_KNOCK_GAIN] = c.knock_gain
             tcfg[T.T_KNOCK_SHORT] = c.knock_short_band_deg
+            tcfg[T.T_XBAND] = self.inverse.overlap_half_deg if c.crossing_stop else 0.0
+            tcfg[T.T_TORQUE] = 1.0 if c.torque_disturbance and c.current_noise_a > 0 else 0.0
             self._tcfg = tcfg
             self._ts = np.zeros(T.N_TSTATE)
             self._ebuf = np.zeros(c.hold_window)
@@ -319,11 +325,25 @@ class ControlLaw:
                 "current_noise_a needs the trajectory law's physical basis [θ, ω, i] "
                 "and an inverse model"
             )
+        inv = self.inverse
         for j, d in enumerate((self.above, self.below)):
-            a = self._phi[j]
+            a = self._phi[j].copy()
+            if self.config.torque_disturbance:
+                # the disturbance as a torque on the plate (in volts at stall, so the
+                # feedback's -d still cancels it at rest): the ZOH effect over a sample
+                n = a.shape[0] - 1
+                h = self.config.h_s
+                a_c = np.real(scipy.linalg.logm(a[:n, :n])) / h
+                big = np.zeros((n + 1, n + 1))
+                big[:n, :n] = a_c * h
+                big[1, n] = inv.torque_constant_nm_per_a / (inv.resistance_ohm * inv.inertia_kgm2) * h
+                a[:n, n] = scipy.linalg.expm(big)[:n, n]
+            self._phic[j] = a
             c = np.vstack([self._co[j], [0.0, 0.0, 1.0, 0.0]])
             obs = d.weights.observer
-            q = np.asarray(obs.R1, dtype=float)
+            q = np.asarray(obs.R1, dtype=float).copy()
+            if self.config.current_disturbance_noise > 0:
+                q[-1, -1] = self.config.current_disturbance_noise
             rn = np.diag([float(np.asarray(obs.R2).ravel()[0]), self.config.current_noise_a**2])
             p = scipy.linalg.solve_discrete_are(a.T, c.T, q, rn)
             gain = a @ p @ c.T @ np.linalg.inv(c @ p @ c.T + rn)
@@ -331,14 +351,24 @@ class ControlLaw:
 
     def _retarget(self, target_deg: float, from_deg: float) -> None:
         c = self.config
+        dz = self.dead_zone.dzpos_deg
         w = T.trajectory_bandwidth(
             target_deg - from_deg, c.trajectory_rad_s, c.trajectory_step_deg, c.trajectory_exponent
         )
         self._phi_t, self._gam_t = T.trajectory_matrices(w, c.h_s)
+        self._phi_t2, self._gam_t2 = self._phi_t, self._gam_t
+        if c.crossing_stop and (target_deg - dz) * (from_deg - dz) < 0:
+            edge = dz + math.copysign(float(self._tcfg[T.T_XBAND]), target_deg - dz)
+            w2 = T.trajectory_bandwidth(
+                target_deg - edge, c.trajectory_rad_s, c.trajectory_step_deg, c.trajectory_exponent
+            )
+            self._phi_t2, self._gam_t2 = T.trajectory_matrices(w2, c.h_s)
         self._ts[T.TS_TARGET] = target_deg
         self._ts[T.TS_DIR] = 1.0 if target_deg >= from_deg else -1.0
         self._ts[T.TS_HELD] = 0.0
         self._ts[T.TS_KMODE] = 0.0
+        self._ts[T.TS_XMODE] = 0.0
+        self._ts[T.TS_XDONE] = 0.0
         self._ts[T.TS_K] = 0.0
         self._ebuf[:] = 0.0
 
@@ -446,6 +476,8 @@ class ControlLaw:
             self._tcfg,
             self._phi_t,
             self._gam_t,
+            self._phi_t2,
+            self._gam_t2,
             self._mp,
             self._ua,
             self._uv,
@@ -457,6 +489,7 @@ class ControlLaw:
             self._ll,
             self._kk,
             self._kkc,
+            self._phic,
             self._xh,
             self._xi,
             ts,

@@ -66,8 +66,10 @@ N_MODEL = 10
     T_KNOCK_WAIT,
     T_KNOCK_GAIN,
     T_KNOCK_SHORT,
-) = range(14)
-N_TCONFIG = 14
+    T_TORQUE,
+    T_XBAND,
+) = range(16)
+N_TCONFIG = 16
 # trajectory / hold / positioning state
 (
     TS_P,
@@ -89,8 +91,17 @@ N_TCONFIG = 14
     TS_KE0,
     TS_KSUM,
     TS_DIR,
-) = range(19)
-N_TSTATE = 19
+    TS_XMODE,
+    TS_XDONE,
+    TS_XCNT,
+    TS_XIFAR,
+    TS_IM,
+) = range(24)
+N_TSTATE = 24
+#: a crossing ends when the armature current is this close to the far side's [A], or
+#: after this many samples
+CROSS_DONE_A = 0.03
+CROSS_MAX = 25
 #: a stuck plate moves when the motor's current exceeds this many times the kinetic
 #: friction (the static friction; the thesis' Table 1: 0.31 / 0.22 V below, 0.046 / 0.034 V above)
 STATIC_PER_KINETIC = 1.4
@@ -520,6 +531,13 @@ def position_tick(
 
 
 @njit(cache=True, inline="always")
+def _track_current(ts: np.ndarray, v: float, om: float, mp: np.ndarray, h: float) -> None:
+    """The armature's model current after a sample of ``v`` at speed ``om`` [rad/s]."""
+    a = math.exp(-mp[M_R] * h / mp[M_L])
+    ts[TS_IM] = a * ts[TS_IM] + (1.0 - a) * (v - mp[M_KM] * om) / mp[M_R]
+
+
+@njit(cache=True, inline="always")
 def _knock(ts: np.ndarray, vmax: float) -> float:
     """The knock's amplitude [V], limited so that neither polarity saturates (a clipped
     half would leave a net current impulse, and push the plate the wrong way)."""
@@ -535,6 +553,8 @@ def tick_trajectory(
     tcfg: np.ndarray,
     phi_t: np.ndarray,
     gam_t: np.ndarray,
+    phi_t2: np.ndarray,
+    gam_t2: np.ndarray,
     mp: np.ndarray,
     ua: np.ndarray,
     uv: np.ndarray,
@@ -546,6 +566,7 @@ def tick_trajectory(
     ll: np.ndarray,
     kk: np.ndarray,
     kkc: np.ndarray,
+    phic: np.ndarray,
     xh: np.ndarray,
     xi: np.ndarray,
     ts: np.ndarray,
@@ -642,7 +663,11 @@ def tick_trajectory(
         ts[TS_HELD] = 1.0
     # the trajectory's present point
     p_d, v_d, a_d, j_d = ts[TS_P], ts[TS_V], ts[TS_A], ts[TS_J]
-    # advance the trajectory for the next tick (in place, exact ZOH)
+    # advance the trajectory for the next tick (in place, exact ZOH); after a crossing
+    # the plan starts again from rest, at the bandwidth of what remains of the step
+    if ts[TS_XDONE] != 0.0:
+        phi_t = phi_t2
+        gam_t = gam_t2
     nxt0 = phi_t[0, 0] * p_d + phi_t[0, 1] * v_d + phi_t[0, 2] * a_d + phi_t[0, 3] * j_d
     nxt1 = phi_t[1, 0] * p_d + phi_t[1, 1] * v_d + phi_t[1, 2] * a_d + phi_t[1, 3] * j_d
     nxt2 = phi_t[2, 0] * p_d + phi_t[2, 1] * v_d + phi_t[2, 2] * a_d + phi_t[2, 3] * j_d
@@ -651,12 +676,49 @@ def tick_trajectory(
     ts[TS_V] = nxt1 + gam_t[1] * r
     ts[TS_A] = nxt2 + gam_t[2] * r
     ts[TS_J] = nxt3 + gam_t[3] * r
+    xw = tcfg[T_XBAND]
+    if xw > 0.0 and not adapting:
+        dirn = 1.0 if r > dz else -1.0
+        i_now = i_meas_a if i_meas_a == i_meas_a else ts[TS_IM]
+        if (
+            ts[TS_XMODE] == 0.0
+            and ts[TS_XDONE] == 0.0
+            and dirn * (r - dz) > xw
+            and dirn * (ts[TS_P] - dz) > -xw
+            and dirn * (p_d - dz) < xw
+        ):
+            # the plan reaches the band on its way to a target beyond it: the plate
+            # stops there, against the far spring's preload, until the armature current
+            # has flipped (L ΔI / V: about 6 ms), so the plan stops too
+            ts[TS_XMODE] = 1.0
+            ts[TS_XCNT] = 0.0
+            ts[TS_XIFAR] = (b_u if dirn > 0.0 else b_l) / mp[M_R]
+        if ts[TS_XMODE] != 0.0:
+            ts[TS_XCNT] += 1.0
+            ifar = ts[TS_XIFAR]
+            ts[TS_P], ts[TS_V], ts[TS_A], ts[TS_J] = p_d, 0.0, 0.0, 0.0
+            for q in range(phi.shape[1]):
+                xh[0, q] = 0.0
+            if dirn * (i_now - ifar) >= -CROSS_DONE_A or ts[TS_XCNT] > CROSS_MAX:
+                # flipped: the plan starts again from rest where the plate is
+                ts[TS_XMODE] = 0.0
+                ts[TS_XDONE] = 1.0
+                ts[TS_P] = dz + dirn * max(xw, dirn * (y_deg - dz))
+            a_rl = math.exp(-mp[M_R] * tcfg[T_H] / mp[M_L])
+            v = mp[M_R] * (ifar - a_rl * i_now) / (1.0 - a_rl)
+            v = min(tcfg[T_VMAX], max(-tcfg[T_VMAX], v))
+            _track_current(ts, v, 0.0, mp, tcfg[T_H])
+            st[S_V] = v
+            st[S_REGION] = 0 if dirn > 0.0 else 1
+            return v
     if ts[TS_HELD] != 0.0:
         st[S_V] = ts[TS_VHOLD]
+        _track_current(ts, ts[TS_VHOLD], 0.0, mp, tcfg[T_H])
         return ts[TS_VHOLD]
     if ts[TS_KMODE] != 0.0:
         v = position_tick(y_deg, tcfg, ts, dz, b_u, b_l, mp, ua, uv, la, lv)
         st[S_V] = v
+        _track_current(ts, v, 0.0, mp, tcfg[T_H])
         return v
     vmax = tcfg[T_VMAX]
     if tcfg[T_DISCRETE] != 0.0:
@@ -668,9 +730,17 @@ def tick_trajectory(
     vff_raw = vff
     vff = min(vmax, max(-vmax, vff))
     j = 0 if p_d >= dz else 1
+    # a plate static friction holds off target below the dead-zone is moved by the
+    # angle-only observer, whose noise-driven ripple works the friction like a dither
+    stuck_off = done and k >= nb and r < dz - 1.0 and abs(mean_e) > tcfg[T_DITHER_BAND]
+    use_i = quiet and i_meas_a == i_meas_a and not stuck_off
     u_fb = -ll[j, n] * xi[0] - xh[0, n]
     for q in range(n):
         u_fb -= ll[j, q] * xh[0, q]
+    if use_i and tcfg[T_TORQUE] != 0.0:
+        # a torque disturbance is cancelled by a standing current, not only a voltage:
+        # regulate the current's deviation to that (-d/R) instead of to zero
+        u_fb -= ll[j, 2] * xh[0, n] / mp[M_R]
     v = min(vmax, max(-vmax, vff + u_fb))
     u_a = v - vff
     # integrate the tracking error, unless that pushes further into saturation
@@ -681,10 +751,7 @@ def tick_trajectory(
     innov = ey
     for q in range(m):
         innov -= co[j, q] * xh[0, q]
-    # a plate static friction holds off target below the dead-zone is moved by the
-    # angle-only observer, whose noise-driven ripple works the friction like a dither
-    stuck_off = done and k >= nb and r < dz - 1.0 and abs(mean_e) > tcfg[T_DITHER_BAND]
-    if quiet and i_meas_a == i_meas_a and not stuck_off:
+    if use_i:
         # the measured armature current's deviation from the trajectory's demand is the
         # observer's second output (state 2 of the physical basis), with its own gains
         i_d = _demand(p_d, v_d * DEG, a_d * DEG, dz, b_u, b_l, mp, ua, uv, la, lv)[0]
@@ -695,10 +762,11 @@ def tick_trajectory(
         for q in range(m):
             xh[3, q] = kk[j, q] * innov
     u_obs = v - vff_raw if quiet and tcfg[T_OBS_RAW] != 0.0 else u_a
+    ph = phic if use_i else phi
     for q in range(m):
         acc = gam[j, q] * u_obs + xh[3, q]
         for s in range(m):
-            acc += phi[j, q, s] * xh[0, s]
+            acc += ph[j, q, s] * xh[0, s]
         xh[2, q] = acc
     for q in range(m):
         xh[0, q] = xh[2, q]
@@ -712,6 +780,7 @@ def tick_trajectory(
     _, _, comp = spring_voltage(y_deg - dz, b_u, b_l, mp, ua, uv, la, lv)
     ts[TS_COMP] = comp
     ts[TS_FF] = vff
+    _track_current(ts, v, v_d * DEG, mp, h)
     st[S_V] = v
     st[S_REGION] = j
     st[S_UD] = v - comp
