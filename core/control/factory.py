@@ -174,7 +174,7 @@ CURRENT_CONFIG = {
     "observe_raw_feedforward": True,
     "dither_band_deg": 0.03,
     "torque_disturbance": True,
-    "current_disturbance_noise": 0.001,
+    "current_disturbance_noise": 0.01,
     "crossing_stop": True,
     "feedforward_band_min_deg": 0.0,
 }
