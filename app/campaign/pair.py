@@ -45,7 +45,7 @@ class PairTask:
     unit_index: int
     temperature_c: float
     noise_seed: int
-    controller: str = "tuned"
+    controller: str = "tuned-current"
     dead_zone: str = "truth"
 
 

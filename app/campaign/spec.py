@@ -17,7 +17,7 @@ class CampaignSpec:
     units: int
     temperatures_c: tuple[float, ...] = (-40.0, 20.0, 120.0)
     seed: int = 0
-    controller: str = "tuned"
+    controller: str = "tuned-current"
     dead_zone: str = "truth"
 
     def __post_init__(self) -> None:

@@ -93,7 +93,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=2, help="local process-pool size")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://…)")
     p.add_argument("--seed", type=int, default=0, help="spread seed")
-    p.add_argument("--controller", default="tuned", help=f"one of {', '.join(CONTROLLERS)}")
+    p.add_argument("--controller", default="tuned-current", help=f"one of {', '.join(CONTROLLERS)}")
     p.add_argument(
         "--dead-zone",
         default="adapted",
