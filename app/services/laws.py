@@ -20,7 +20,8 @@ def unit_law(
 ) -> Any:
     """The named controller (``thesis``, ``tuned``, ``tuned-current``) for the unit ``address``;
     ``guard_mode`` (``refuse`` or ``two-stage``) overrides how references in the guard
-    band around the dead-zone are treated."""
+    band around the dead-zone are treated (the trajectory laws need no guard band and
+    have none; asked for one, they get the thesis' ±0.5°)."""
     from core.control.factory import make_law
     from core.control.law import DeadZone
     from core.plant import resolve_unit
@@ -41,7 +42,11 @@ def unit_law(
             law.above,
             law.below,
             dead_zone,
-            replace(law.config, guard_mode=guard_mode),
+            replace(
+                law.config,
+                guard_mode=guard_mode,
+                guard_band_deg=law.config.guard_band_deg or 0.5,
+            ),
             inverse=law.inverse,
         )
     # Warm up (JIT-compile) the tick here, at start-up, not in the loop's first tick.

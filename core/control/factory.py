@@ -19,7 +19,8 @@ passes 308 of the 320 battery steps over noise seeds 0-19 (seed 0: all 16; seeds
 (16->19.5's overshoot, 5.3 % against 5 %, of which about 1.4 % is the sensor's noise).
 
 ``tuned-current``: the tuned law with the measured armature current as the observer's
-second output (see :data:`CURRENT_CONFIG` for what it gains and where it loses).
+second output, a torque disturbance and a planned stop at limp-home while the current
+flips (see :data:`CURRENT_CONFIG`); the campaign's default.
 """
 
 from __future__ import annotations
@@ -162,13 +163,23 @@ TUNED_CONFIG = {
 #: ``tuned-current``: the tuned law plus the measured armature current as the observer's
 #: second output (σ 10 mA; the CAN status frame carries it in 2 mA steps), the observer
 #: fed against the unclipped feed-forward, and the angle-only gains for a plate static
-#: friction holds more than 0.03° off target below the dead-zone. With the unit's true
-#: dead-zone it passes the whole battery (seeds 0-19 at 20 °C: 320/320, tuned 308). With
-#: estimated parameters it is fragile: its observer, pinned by the current, cannot tell
-#: an edge error (a torque) from a voltage one, so little but the slow integrator
-#: corrects the offset (measured before positioning: adapted estimates, b_u +1.1 %, b_l -1.7 %,
-#: left the through group at 2-3 of 6). Hence ``tuned`` is the default; this one is for
-#: units whose dead-zone is known.
+#: friction holds more than 0.03° off target below the dead-zone. Three things make it
+#: the one to run on a spread of units with estimated edges:
+#:
+#: * ``torque_disturbance``: the observer's disturbance is a torque on the plate (in
+#:   volts at stall), slow (process noise 1e-2 against the angle-only law's 1), and the
+#:   loop holds the standing current that cancels it. A voltage disturbance is pinned by
+#:   the measured current, so an edge error went unseen: b_u 1 % low failed every above
+#:   step on spread units.
+#: * ``crossing_stop``: the plan stops at the overlap band while the armature flips its
+#:   current by both preloads (the plate sits at limp-home meanwhile), then goes on from
+#:   rest at the far edge; the feed-forward uses the unit's own overlap band.
+#: * firmer weights (:data:`CURRENT_WEIGHTS`).
+#:
+#: Spread units 0-19 at 20 and -40 °C, true edges: 629/640 steps (``tuned``: 591); the
+#: campaign of 20 units at -40, 20 and 120 °C with adapted estimates: 47/60 pairs pass
+#: every step (``tuned``: 19/60). Nominal unit, true edges, seeds 0-9: 157/160 at each of
+#: 20, 120 and -40 °C.
 CURRENT_CONFIG = {
     "current_noise_a": 0.01,
     "observe_raw_feedforward": True,

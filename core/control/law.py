@@ -363,6 +363,12 @@ class ControlLaw:
                 target_deg - edge, c.trajectory_rad_s, c.trajectory_step_deg, c.trajectory_exponent
             )
             self._phi_t2, self._gam_t2 = T.trajectory_matrices(w2, c.h_s)
+        if self._ts[T.TS_KMODE] != 0.0 and c.current_noise_a > 0:
+            # the loop was idle while knocks positioned the plate: its observer's state is
+            # stale, and its first sample kicked a plate resting at 10 deg with 12 V past
+            # 11.5 (nominal seeds 0-9: 10->11.5 failed twice, now never; the angle-only
+            # law's battery does not change either way: 155/160)
+            self._xh[0, :] = 0.0
         self._ts[T.TS_TARGET] = target_deg
         self._ts[T.TS_DIR] = 1.0 if target_deg >= from_deg else -1.0
         self._ts[T.TS_HELD] = 0.0

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from core.battery import run_battery
+from core.battery import BATTERY, run_battery
 from core.control import DeadZone
 from core.control.factory import make_law
 from core.control.law import ControlLaw
@@ -55,10 +55,70 @@ def _ripple(law: ControlLaw, with_current: bool, reference_deg: float) -> float:
 
 def test_the_measured_current_quiets_the_voltage_at_rest():
     """At rest above the dead-zone the angle noise alone drives the angle-only observer's
-    voltage; with the current measured the ripple drops."""
+    voltage; with the current measured the ripple drops (measured: 2.1 V against 4.0 V;
+    a voltage disturbance pinned by the current would be quieter still, 0.09 V, but
+    blind to an edge error, see below)."""
     quiet = _ripple(_law(), True, 25.0)
     noisy = _ripple(_law(), False, 25.0)  # no reading: the angle-only gains
-    assert quiet < 0.3 * noisy, (quiet, noisy)
+    assert quiet < 0.7 * noisy, (quiet, noisy)
+
+
+ABOVE = tuple(s for s in BATTERY if s[0] == "above")
+
+
+@pytest.mark.parametrize("torque", [True, False])
+def test_an_edge_error_is_a_torque_the_observer_takes_up(torque):
+    """With the current measured, a voltage disturbance is pinned by the current, so an
+    edge error (a torque) went unseen and the plate stopped short: b_u 1 % low failed
+    every above step on spread units. The torque disturbance takes it up."""
+    unit = nominal_unit()
+    law = _law(torque_disturbance=torque)
+    dz = law.dead_zone
+    wrong = DeadZone(dz.b_u_v * 0.99, dz.b_l_v, dz.dzpos_deg)
+    law = ControlLaw(law.above, law.below, wrong, law.config, inverse=law.inverse)
+    res = run_battery(SimulatedThrottle(unit, seed=4), law, steps=ABOVE)
+    if torque:
+        assert res.passed == len(ABOVE), [s.to_dict()["fails"] for s in res.steps]
+    else:
+        assert res.passed <= len(ABOVE) - 3
+
+
+def _crossing(stop: bool) -> tuple[float, list[tuple[float, float, float]]]:
+    """20 -> 14 deg on spread:0:9 at -40 C (limp-home 17.19 deg): the step's time and,
+    per sample in crossing mode, (plan position, measured current, far-side current)."""
+    from app.campaign.pair import truth_dead_zone
+    from core.control import trajectory as T
+    from core.plant import draw_unit
+
+    unit = draw_unit(0, 9)
+    law = make_law("tuned-current", unit, truth_dead_zone(unit, -40.0), temperature_c=-40.0)
+    if not stop:
+        cfg = dataclasses.replace(law.config, crossing_stop=False)
+        law = ControlLaw(law.above, law.below, law.dead_zone, cfg, inverse=law.inverse)
+    drv = SimulatedThrottle(unit, seed=9, temperature_c=-40.0)
+    seen: list[tuple[float, float, float]] = []
+
+    def watch() -> None:
+        if law._ts[T.TS_XMODE] != 0.0 and law._ts[T.TS_TARGET] == 14.0:
+            seen.append((law._ts[T.TS_P], drv.read().current_a, law._ts[T.TS_XIFAR]))
+
+    res = run_battery(drv, law, steps=(("through", 20.0, 14.0),), on_tick=watch)
+    return res.steps[0].metrics.step_time_ms, seen
+
+
+def test_a_crossing_waits_for_the_armature_current_to_flip():
+    """The plate cannot leave limp-home before the current has flipped by both preloads
+    (about 6 ms at 12 V): the plan stops at the band's edge until it has, then goes on
+    from rest at the far edge. Without the stop the plan ran 1.5 deg ahead of a plate
+    held at limp-home and the step took 47.8 ms (limit 40)."""
+    with_stop, seen = _crossing(True)
+    assert 3 <= len(seen) <= 15, len(seen)
+    assert len({round(p, 9) for p, _, _ in seen}) == 1  # the plan stands still
+    assert seen[0][1] > 0.3 and seen[-1][1] < 0.0  # the current flips sign meanwhile
+    assert abs(seen[-1][1] - seen[-1][2]) < 0.1
+    without, none = _crossing(False)
+    assert not none
+    assert with_stop < 40.0 < without, (with_stop, without)
 
 
 def test_without_a_current_reading_the_law_falls_back_to_the_angle_only_gains():
@@ -83,14 +143,15 @@ def test_the_current_observer_needs_the_physical_basis_and_an_inverse():
 @pytest.mark.slow
 @pytest.mark.parametrize(("seed", "temperature_c"), [(0, 20.0), (1, 120.0), (2, -40.0)])
 def test_the_tuned_law_passes_hot_and_cold(seed, temperature_c):
-    """Seeds 0-9 measured: 20 °C 156/160, 120 °C 157/160, -40 °C 147/160."""
+    """Nominal unit, true edges, seeds 0-9 measured: 157/160 at each of 20, 120 and
+    -40 °C (before the crossing stop and the torque disturbance: 156, 157, 147); the
+    misses are 10->11.5 (a stick-slip overshoot past 5 % of 1.5 deg) and once 40->42."""
     law = _law(temperature_c)
     drv = SimulatedThrottle(nominal_unit(), seed=seed, temperature_c=temperature_c)
     res = run_battery(drv, law)
     fails = [
         (s.from_deg, s.to_deg, s.to_dict()["fails"]) for s in res.steps if not s.metrics.passed
     ]
-    if temperature_c == 20.0:
-        assert res.passed == 16, fails
     assert res.group_passed("above"), fails
-    assert res.passed >= 14, fails
+    assert res.group_passed("through"), fails
+    assert res.passed >= 15, fails
