@@ -336,7 +336,8 @@ class ControlLaw:
                 a_c = np.real(scipy.linalg.logm(a[:n, :n])) / h
                 big = np.zeros((n + 1, n + 1))
                 big[:n, :n] = a_c * h
-                big[1, n] = inv.torque_constant_nm_per_a / (inv.resistance_ohm * inv.inertia_kgm2) * h
+                km, r, jm = inv.torque_constant_nm_per_a, inv.resistance_ohm, inv.inertia_kgm2
+                big[1, n] = km / (r * jm) * h
                 a[:n, n] = scipy.linalg.expm(big)[:n, n]
             self._phic[j] = a
             c = np.vstack([self._co[j], [0.0, 0.0, 1.0, 0.0]])
