@@ -118,6 +118,17 @@ class LawConfig:
         by the two preloads (about 1 A) faster than ``L ΔI / 12 V`` ≈ 6 ms, so a flip
         demanded within a narrow band is clipped and leaves the plate stuck at the
         dead-zone while the trajectory moves on
+    torque_disturbance : with the current measured, the observer's disturbance state is a
+        torque on the plate (in volts at stall) instead of a voltage on the armature, and
+        the loop holds the standing current that cancels it: a voltage disturbance is
+        pinned by the measured current, so an error in the edges (a torque) went unseen
+    current_disturbance_noise : when > 0, the process noise of the disturbance state in
+        the current-measuring observer (the region designs' otherwise)
+    crossing_stop : through the dead-zone, the plan stops at the edge of the overlap band
+        while a one-sample current controller flips the armature current to the far
+        edge's holding value (the measured current, or the armature model's), then starts
+        again from rest at the far edge, at the bandwidth of the rest of the step; the
+        plate sits against the far spring's preload meanwhile whatever the plan says
     """
 
     compensation: str = "hard"
@@ -187,6 +198,14 @@ class LawConfig:
                 f"hold_window={self.hold_window}: positioning (knock_band_deg > 0) needs "
                 f"at least {still} samples to see that the plate has stopped"
             )
+        if self.torque_disturbance and self.current_noise_a <= 0:
+            raise ValueError("torque_disturbance needs the measured current (current_noise_a > 0)")
+        if self.current_disturbance_noise < 0:
+            raise ValueError(
+                f"current_disturbance_noise must be >= 0, got {self.current_disturbance_noise}"
+            )
+        if self.crossing_stop and self.trajectory_rad_s <= 0:
+            raise ValueError("crossing_stop needs the trajectory law (trajectory_rad_s > 0)")
         if self.knock_gain <= 0:
             raise ValueError(f"knock_gain must be positive, got {self.knock_gain}")
         if self.hold_window < 2 or self.hold_release_deg < self.hold_band_deg:

@@ -33,6 +33,15 @@ current back): the excess torque lasts about a millisecond, so a knock moves the
 0.001–0.06° where a breakaway under feedback moved it 0.05–0.1°. The amplitude starts
 just above the estimated static friction and learns from each knock's result. The older
 *hold* (hold a settled plate's mean voltage) remains for laws without positioning.
+
+Through the dead-zone the plate cannot move faster than the armature flips its current
+by both preloads (``L ΔI / V``, about 6 ms at 12 V): until then it sits at limp-home
+against the far spring's preload, whatever a plan says. A plan that runs on meanwhile
+leaves the loop 1–1.5° behind it, and the loop's catching up overshot. With
+*crossing stop* the plan does what the plate does: it stops at the near edge of the
+overlap band, a one-sample current controller drives the armature current to the far
+edge's holding value (``b / R``), and the plan starts again from rest at the far edge,
+at the bandwidth of what remains of the step.
 """
 
 from __future__ import annotations

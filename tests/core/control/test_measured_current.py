@@ -28,13 +28,13 @@ def test_the_two_output_observer_is_stable_and_uses_the_current():
     law = _law()
     assert law.measures_current
     for j in range(2):
-        a = law._phi[j]
+        a = law._phic[j]  # the current observer's model (its disturbance: a torque)
         c = np.vstack([law._co[j], [0.0, 0.0, 1.0, 0.0]])
         gain = law._kkc[j].T
         # predictor form: the estimation error evolves with A - K·C
         assert np.max(np.abs(np.linalg.eigvals(a - gain @ c))) < 1.0
         assert np.any(np.abs(law._kkc[j, 1]) > 1e-3)  # the current innovation matters
-    plain = _law(current_noise_a=0.0)
+    plain = _law(current_noise_a=0.0, torque_disturbance=False)
     assert not plain.measures_current
     assert not np.any(plain._kkc)
 
@@ -135,7 +135,7 @@ def test_without_a_current_reading_the_law_falls_back_to_the_angle_only_gains():
 
 def test_the_current_observer_needs_the_physical_basis_and_an_inverse():
     law = _law()
-    cfg = dataclasses.replace(law.config, trajectory_rad_s=0.0)
+    cfg = dataclasses.replace(law.config, trajectory_rad_s=0.0, crossing_stop=False)
     with pytest.raises(ValueError, match="current_noise_a"):
         ControlLaw(law.above, law.below, law.dead_zone, cfg)
 
@@ -155,3 +155,17 @@ def test_the_tuned_law_passes_hot_and_cold(seed, temperature_c):
     assert res.group_passed("above"), fails
     assert res.group_passed("through"), fails
     assert res.passed >= 15, fails
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"current_noise_a": 0.0, "torque_disturbance": True}, "torque_disturbance"),
+        ({"current_disturbance_noise": -1.0}, "current_disturbance_noise"),
+        ({"trajectory_rad_s": 0.0, "crossing_stop": True}, "crossing_stop"),
+    ],
+)
+def test_settings_the_law_cannot_use_are_refused(changes, match):
+    cfg = _law().config
+    with pytest.raises(ValueError, match=match):
+        dataclasses.replace(cfg, **changes)
