@@ -176,10 +176,10 @@ TUNED_CONFIG = {
 #:   rest at the far edge; the feed-forward uses the unit's own overlap band.
 #: * firmer weights (:data:`CURRENT_WEIGHTS`).
 #:
-#: Spread units 0-19 at 20 and -40 °C, true edges: 629/640 steps (``tuned``: 591); the
-#: campaign of 20 units at -40, 20 and 120 °C with adapted estimates: 47/60 pairs pass
-#: every step (``tuned``: 19/60). Nominal unit, true edges, seeds 0-9: 157/160 at each of
-#: 20, 120 and -40 °C.
+#: Spread units 0-19 at 20 and -40 °C, true edges: 634/640 steps (``tuned``: 591). The
+#: campaign of 200 units at -40, 20 and 120 °C with adapted estimates: 504/600 pairs pass
+#: every step (``tuned``: 123/600). Nominal unit, true edges, seeds 0-9: 159, 158 and 159
+#: of 160 at 20, 120 and -40 °C.
 CURRENT_CONFIG = {
     "current_noise_a": 0.01,
     "observe_raw_feedforward": True,

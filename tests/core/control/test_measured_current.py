@@ -143,9 +143,9 @@ def test_the_current_observer_needs_the_physical_basis_and_an_inverse():
 @pytest.mark.slow
 @pytest.mark.parametrize(("seed", "temperature_c"), [(0, 20.0), (1, 120.0), (2, -40.0)])
 def test_the_tuned_law_passes_hot_and_cold(seed, temperature_c):
-    """Nominal unit, true edges, seeds 0-9 measured: 157/160 at each of 20, 120 and
-    -40 °C (before the crossing stop and the torque disturbance: 156, 157, 147); the
-    misses are 10->11.5 (a stick-slip overshoot past 5 % of 1.5 deg) and once 40->42."""
+    """Nominal unit, true edges, seeds 0-9 measured: 159, 158 and 159 of 160 at 20, 120
+    and -40 °C (before the crossing stop and the torque disturbance: 156, 157, 147); the
+    misses are single items (40->42 settling, 19.5->16, 10->11.5)."""
     law = _law(temperature_c)
     drv = SimulatedThrottle(nominal_unit(), seed=seed, temperature_c=temperature_c)
     res = run_battery(drv, law)
