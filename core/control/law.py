@@ -321,6 +321,8 @@ class ControlLaw:
             tcfg[T.T_KNOCK_GAIN] = c.knock_gain
             tcfg[T.T_KNOCK_SHORT] = c.knock_short_band_deg
             tcfg[T.T_XBAND] = self.inverse.overlap_half_deg if c.crossing_stop else 0.0
+            inv = self.inverse
+            tcfg[T.T_ARM_DECAY] = math.exp(-inv.resistance_ohm * c.h_s / inv.inductance_h)
             tcfg[T.T_TORQUE] = 1.0 if c.torque_disturbance and c.current_noise_a > 0 else 0.0
             self._tcfg = tcfg
             self._ts = np.zeros(T.N_TSTATE)

@@ -77,8 +77,9 @@ N_MODEL = 10
     T_KNOCK_SHORT,
     T_TORQUE,
     T_XBAND,
-) = range(16)
-N_TCONFIG = 16
+    T_ARM_DECAY,
+) = range(17)
+N_TCONFIG = 17
 # trajectory / hold / positioning state
 (
     TS_P,
@@ -540,10 +541,12 @@ def position_tick(
 
 
 @njit(cache=True, inline="always")
-def _track_current(ts: np.ndarray, v: float, om: float, mp: np.ndarray, h: float) -> None:
-    """The armature's model current after a sample of ``v`` at speed ``om`` [rad/s]."""
-    a = math.exp(-mp[M_R] * h / mp[M_L])
-    ts[TS_IM] = a * ts[TS_IM] + (1.0 - a) * (v - mp[M_KM] * om) / mp[M_R]
+def _track_current(ts: np.ndarray, tcfg: np.ndarray, v: float, om: float, mp: np.ndarray) -> None:
+    """The armature's model current after a sample of ``v`` at speed ``om`` [rad/s] (what
+    a crossing stop goes by when the current is not measured)."""
+    if tcfg[T_XBAND] > 0.0:
+        a = tcfg[T_ARM_DECAY]
+        ts[TS_IM] = a * ts[TS_IM] + (1.0 - a) * (v - mp[M_KM] * om) / mp[M_R]
 
 
 @njit(cache=True, inline="always")
@@ -713,21 +716,21 @@ def tick_trajectory(
                 ts[TS_XMODE] = 0.0
                 ts[TS_XDONE] = 1.0
                 ts[TS_P] = dz + dirn * max(xw, dirn * (y_deg - dz))
-            a_rl = math.exp(-mp[M_R] * tcfg[T_H] / mp[M_L])
+            a_rl = tcfg[T_ARM_DECAY]
             v = mp[M_R] * (ifar - a_rl * i_now) / (1.0 - a_rl)
             v = min(tcfg[T_VMAX], max(-tcfg[T_VMAX], v))
-            _track_current(ts, v, 0.0, mp, tcfg[T_H])
+            _track_current(ts, tcfg, v, 0.0, mp)
             st[S_V] = v
             st[S_REGION] = 0 if dirn > 0.0 else 1
             return v
     if ts[TS_HELD] != 0.0:
         st[S_V] = ts[TS_VHOLD]
-        _track_current(ts, ts[TS_VHOLD], 0.0, mp, tcfg[T_H])
+        _track_current(ts, tcfg, ts[TS_VHOLD], 0.0, mp)
         return ts[TS_VHOLD]
     if ts[TS_KMODE] != 0.0:
         v = position_tick(y_deg, tcfg, ts, dz, b_u, b_l, mp, ua, uv, la, lv)
         st[S_V] = v
-        _track_current(ts, v, 0.0, mp, tcfg[T_H])
+        _track_current(ts, tcfg, v, 0.0, mp)
         return v
     vmax = tcfg[T_VMAX]
     if tcfg[T_DISCRETE] != 0.0:
@@ -789,7 +792,7 @@ def tick_trajectory(
     _, _, comp = spring_voltage(y_deg - dz, b_u, b_l, mp, ua, uv, la, lv)
     ts[TS_COMP] = comp
     ts[TS_FF] = vff
-    _track_current(ts, v, v_d * DEG, mp, h)
+    _track_current(ts, tcfg, v, v_d * DEG, mp)
     st[S_V] = v
     st[S_REGION] = j
     st[S_UD] = v - comp
