@@ -36,7 +36,7 @@ def unit_law(
     if guard_mode is not None:
         from dataclasses import replace
 
-        from core.control.law import ControlLaw
+        from core.control.law import ControlLaw, LawConfig
 
         law = ControlLaw(
             law.above,
@@ -45,7 +45,7 @@ def unit_law(
             replace(
                 law.config,
                 guard_mode=guard_mode,
-                guard_band_deg=law.config.guard_band_deg or 0.5,
+                guard_band_deg=law.config.guard_band_deg or LawConfig.guard_band_deg,
             ),
             inverse=law.inverse,
         )

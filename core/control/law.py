@@ -323,7 +323,7 @@ class ControlLaw:
             tcfg[T.T_XBAND] = self.inverse.overlap_half_deg if c.crossing_stop else 0.0
             inv = self.inverse
             tcfg[T.T_ARM_DECAY] = math.exp(-inv.resistance_ohm * c.h_s / inv.inductance_h)
-            tcfg[T.T_TORQUE] = 1.0 if c.torque_disturbance and c.current_noise_a > 0 else 0.0
+            tcfg[T.T_TORQUE] = 1.0 if c.torque_disturbance else 0.0
             self._tcfg = tcfg
             self._ts = np.zeros(T.N_TSTATE)
             self._ebuf = np.zeros(c.hold_window)
