@@ -230,8 +230,11 @@ def kalman_tick(
     # up from below the lower observer's x_e (−b_l > 0) turns negative. A Schmitt
     # trigger: the crossing is the angle at the watched x_e's last change of sign before
     # it passes half the other side's edge with the new sign (the angle of the change of
-    # sign within ``side_margin`` of the estimated position), so noise about zero, swings at a side
-    # and a short swing at the start of a saturated step cannot make a crossing.
+    # sign, which must happen within ``side_margin`` of the estimated position), so noise
+    # about zero, swings at a side and a short swing at the start of a saturated step
+    # cannot make a crossing. A change of sign outside the window (the drive's burst at
+    # the start of a step, the plate still at rest) is none either, and the plate's later
+    # entry into the window does not make it one (S_PREV_SIGN 2: wait for the next change).
     if armed != 0.0:
         xw = xa if armed > 0.0 else xb
         new_sign = xw > 0.0 if armed > 0.0 else xw < 0.0
@@ -243,8 +246,13 @@ def kalman_tick(
             if abs(pos - dz) < margin:
                 s[S_CAND] = pos
                 s[S_PREV_SIGN] = 1.0
+            else:
+                # the sign changed outside the window (the drive's burst at the start
+                # of a step, while the plate still rests at the old side): no crossing
+                # until the sign goes back and changes again
+                s[S_PREV_SIGN] = 2.0
         thr = 0.5 * (-s[S_BL] if armed > 0.0 else s[S_BU])
-        if s[S_PREV_SIGN] != 0.0 and abs(xw) > thr:
+        if s[S_PREV_SIGN] == 1.0 and abs(xw) > thr:
             nh = int(p[P_NHALF])
             if armed > 0.0:  # a downward crossing
                 base, kk, nn = HIST + nh, S_DN_K, S_DN_N
@@ -270,7 +278,7 @@ def kalman_tick(
             s[S_NDZ] += 1.0
     # a side arms the trigger; a pending crossing from the other side may still confirm
     # until the plate is three margins into the new side
-    pending = s[S_PREV_SIGN] != 0.0 and abs(y) < 3.0 * margin
+    pending = s[S_PREV_SIGN] == 1.0 and abs(y) < 3.0 * margin
     side = 1.0 if y > margin else (-1.0 if y < -margin else 0.0)
     if side != s[S_SIDE]:
         s[S_SIDE] = side

@@ -19,6 +19,7 @@ from core.estimation.kalman import (
     P_GAIN_HALF,
     P_GAIN_MIN,
     P_SETTLE,
+    S_UP_N,
     kalman_tick,
 )
 from core.plant import nominal_unit
@@ -167,3 +168,42 @@ def test_started_on_the_truth_a_spread_unit_stays_there(temperature_c):
     run = run_adaptation(unit, "kalman", start, duration_s=10.0, temperature_c=temperature_c,
                          seed=5)  # fmt: skip
     _within(run)
+
+
+def test_a_sign_change_outside_the_window_is_not_a_crossing_when_the_plate_enters_it():
+    """At the start of a step the drive's burst flips x_e while the plate still rests at
+    the old side, outside the window; the angle where the plate then enters the window
+    is no crossing (it took spread:0:7's position 0.6° low at −40 °C)."""
+    p = np.zeros(N_P)
+    p[:9] = [0.002, 0.002, 1.5, 0, 12.0, 0.0, 40.0, 16.0, 2]
+    p[P_SETTLE], p[P_GAIN_HALF], p[P_GAIN_MIN] = 50, 1000.0, 0.0005
+    s = np.zeros(N_S)
+    s[:3] = [1.0, -1.2, 16.4]
+    buf = np.zeros(HIST + 4)
+    phi = np.zeros((2, 2, 2))
+    phi[:, 1, 1] = 1.0
+    vec = np.zeros((2, 3, 2))
+    x = np.zeros((3, 2))
+
+    def tick(angle, xe):
+        x[:2, 1] = xe
+        kalman_tick(angle, 0.0, 0.0, False, p, phi, vec, x, s, buf)
+
+    for _ in range(100):  # at rest below: x_e = −b_l, the trigger arms for an up crossing
+        tick(14.0, 1.2)
+    for _ in range(5):  # the burst: x_e negative while the plate has not moved
+        tick(14.0, -3.0)
+    for a in np.linspace(14.0, 21.0, 30):  # x_e stays negative all the way up
+        tick(float(a), -3.0)
+    assert s[S_UP_N] == 0.0  # no up crossing recorded
+    assert s[2] == 16.4
+
+
+def test_a_rest_near_the_dead_zone_does_not_pull_the_position_estimate():
+    """spread:0:7 at −40 °C: limp-home at 16.4°, 2.4° above the square wave's low rest."""
+    from core.plant import draw_unit
+
+    unit, temp = draw_unit(0, 7), -40.0
+    truth = run_adaptation(unit, "kalman", POOR, duration_s=0.1, temperature_c=temp).truth
+    run = run_adaptation(unit, "kalman", truth, duration_s=10.0, temperature_c=temp, seed=7)
+    assert abs(run.final.dzpos_deg - truth.dzpos_deg) < 0.2
