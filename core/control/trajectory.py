@@ -729,6 +729,14 @@ def tick_trajectory(
         return ts[TS_VHOLD]
     if ts[TS_KMODE] != 0.0:
         v = position_tick(y_deg, tcfg, ts, dz, b_u, b_l, mp, ua, uv, la, lv)
+        if quiet and ts[TS_KSEQ] == 0.0 and v == ts[TS_KBASE] and i_meas_a == i_meas_a:
+            # holding: the armature current to the holding value, not just the voltage.
+            # Positioning may take over from a loop that has just pumped the current
+            # (a -10 V spike broke spread:0:49 away at 8 deg, -40 C); at the holding
+            # voltage that excess decays with L/R (37 ms) and drove the plate 0.8 deg on
+            a_rl = tcfg[T_ARM_DECAY]
+            v = (ts[TS_KBASE] - a_rl * mp[M_R] * i_meas_a) / (1.0 - a_rl)
+            v = min(tcfg[T_VMAX], max(-tcfg[T_VMAX], v))
         st[S_V] = v
         _track_current(ts, tcfg, v, 0.0, mp)
         return v

@@ -119,3 +119,44 @@ def test_positioning_settings_are_checked():
         LawConfig(knock_band_deg=0.02, hold_window=8)
     with pytest.raises(ValueError, match="knock_gain"):
         LawConfig(knock_gain=0.0)
+
+
+def test_positioning_holds_the_armature_current_when_it_takes_over_from_a_pumped_loop():
+    """The loop's voltage may spike just as positioning takes over (a −10 V spike broke
+    spread:0:49 away at 8°, −40 °C). At the holding voltage the excess current decays
+    with L/R (37 ms at −40 °C) and drives the plate on; the current-measuring law holds
+    the current itself."""
+    from core.plant import draw_unit
+    from core.plant.dynamics import X_I
+
+    unit, temp = draw_unit(0, 49), -40.0
+    scale = unit.resistance_at(temp) / unit.resistance_ohm
+    dz = DeadZone(unit.b_u_v * scale, unit.b_l_v * scale, unit.limp_home_deg)
+
+    def drift_after_kick(law):
+        drv = SimulatedThrottle(unit, seed=3, temperature_c=temp, start_deg=5.0)
+        law.reset(drv.read().sensor1_deg)
+        for _ in range(600):
+            s = drv.read()
+            drv.write(law.update(s.sensor1_deg, 5.0, s.current_a))
+            drv.step()
+        for _ in range(400):
+            s = drv.read()
+            drv.write(law.update(s.sensor1_deg, 8.0, s.current_a))
+            drv.step()
+            if law.positioning:
+                break
+        assert law.positioning
+        start = drv.true_angle_deg
+        drv._x[X_I] -= 0.3  # what the spike left in the armature: 0.3 A pulling down
+        worst = 0.0
+        for _ in range(60):
+            s = drv.read()
+            drv.write(law.update(s.sensor1_deg, 8.0, s.current_a))
+            drv.step()
+            worst = max(worst, abs(drv.true_angle_deg - start))
+        return worst
+
+    assert drift_after_kick(make_law("tuned-current", unit, dz, temperature_c=temp)) < 0.05
+    # the angle-only law holds the voltage: the same excess current moves the plate
+    assert drift_after_kick(make_law("tuned", unit, dz, temperature_c=temp)) > 0.1
