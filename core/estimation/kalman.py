@@ -11,7 +11,8 @@ towards ``−x_e`` by a bounded step per sample (as printed, ``b + k(b − x_e)`
 the sign that converges is used). The dead-zone position is the angle at which ``x_e``
 changes sign, averaged over the last ``n_crossings`` crossings taken half upwards and
 half downwards (the observers' lag cancels). The observer watched is the one of the
-side the plate comes from, with a Schmitt trigger (see the kernel). ``"9.16"`` takes the angle
+side the plate comes from, with a Schmitt trigger (see the kernel); a crossing counts
+once the plate has arrived at the other side. ``"9.16"`` takes the angle
 ``delay_samples`` before the sign change (delay compensation).
 
 ``"9.14"`` — observers fed with the linear controller's output ``u_d = v − comp``: ``x_e``
@@ -66,9 +67,9 @@ P_SETTLE, P_GAIN_HALF, P_GAIN_MIN = 11, 12, 13
 N_P = 14
 # state vector
 S_BU, S_BL, S_DZ, S_ARMED, S_HIST_K, S_UP_N, S_UP_K, S_DN_N, S_DN_K = range(9)
-S_NU, S_NL, S_NDZ, S_TICKS, S_CAND, S_HAS_CAND, S_PREV_SIGN = 9, 10, 11, 12, 13, 14, 15
-S_SIDE, S_SIDE_N = 16, 17
-N_S = 18
+S_NU, S_NL, S_NDZ, S_TICKS, S_CAND, S_PEND_DIR, S_PREV_SIGN = 9, 10, 11, 12, 13, 14, 15
+S_SIDE, S_SIDE_N, S_PEND_POS = 16, 17, 18
+N_S = 19
 HIST = 64
 
 
@@ -166,6 +167,34 @@ def _clip(a: float, lim: float) -> float:
 
 
 @njit(cache=True)
+def _record_crossing(down: bool, pos: float, p: np.ndarray, s: np.ndarray, buf: np.ndarray) -> bool:
+    """Put a crossing's angle in its ring; the position is the mean of the up and the
+    down crossings' means once both have one. True when the position changed."""
+    nh = int(p[P_NHALF])
+    if down:
+        base, kk, nn = HIST + nh, S_DN_K, S_DN_N
+    else:
+        base, kk, nn = HIST, S_UP_K, S_UP_N
+    i = int(s[kk])
+    buf[base + i] = pos
+    s[kk] = (i + 1) % nh
+    s[nn] = min(float(nh), s[nn] + 1.0)
+    s[S_NDZ] += 1.0
+    n_up, n_dn = int(s[S_UP_N]), int(s[S_DN_N])
+    if n_up == 0 or n_dn == 0:
+        return False
+    m_up = 0.0
+    for q in range(n_up):
+        m_up += buf[HIST + q]
+    m_dn = 0.0
+    for q in range(n_dn):
+        m_dn += buf[HIST + nh + q]
+    est = 0.5 * (m_up / n_up + m_dn / n_dn)
+    s[S_DZ] = min(p[P_DZMAX], max(p[P_DZMIN], est))
+    return True
+
+
+@njit(cache=True)
 def kalman_tick(
     angle_deg: float,
     v: float,
@@ -235,6 +264,8 @@ def kalman_tick(
     # cannot make a crossing. A change of sign outside the window (the drive's burst at
     # the start of a step, the plate still at rest) is none either, and the plate's later
     # entry into the window does not make it one (S_PREV_SIGN 2: wait for the next change).
+    # A confirmed crossing counts only once the plate arrives beyond the window on the
+    # other side (S_PEND_DIR); if it goes back first, it was a swing, not a crossing.
     if armed != 0.0:
         xw = xa if armed > 0.0 else xb
         new_sign = xw > 0.0 if armed > 0.0 else xw < 0.0
@@ -253,29 +284,20 @@ def kalman_tick(
                 s[S_PREV_SIGN] = 2.0
         thr = 0.5 * (-s[S_BL] if armed > 0.0 else s[S_BU])
         if s[S_PREV_SIGN] == 1.0 and abs(xw) > thr:
-            nh = int(p[P_NHALF])
-            if armed > 0.0:  # a downward crossing
-                base, kk, nn = HIST + nh, S_DN_K, S_DN_N
-            else:
-                base, kk, nn = HIST, S_UP_K, S_UP_N
-            i = int(s[kk])
-            buf[base + i] = s[S_CAND]
-            s[kk] = (i + 1) % nh
-            s[nn] = min(float(nh), s[nn] + 1.0)
+            # confirmed; it counts once the plate has arrived at the other side (a
+            # settling swing near a rest that is within ~2.5 deg of the dead-zone flips
+            # x_e inside the window too, and the plate then goes back to that rest)
+            s[S_PEND_DIR] = armed
+            s[S_PEND_POS] = s[S_CAND]
             s[S_ARMED] = 0.0
             s[S_PREV_SIGN] = 0.0
-            n_up, n_dn = int(s[S_UP_N]), int(s[S_DN_N])
-            if n_up > 0 and n_dn > 0:
-                m_up = 0.0
-                for q in range(n_up):
-                    m_up += buf[HIST + q]
-                m_dn = 0.0
-                for q in range(n_dn):
-                    m_dn += buf[HIST + nh + q]
-                est = 0.5 * (m_up / n_up + m_dn / n_dn)
-                s[S_DZ] = min(p[P_DZMAX], max(p[P_DZMIN], est))
-                changed = True
-            s[S_NDZ] += 1.0
+    pend = s[S_PEND_DIR]
+    if pend != 0.0:
+        if pend * y < -margin:  # arrived: a down crossing (pend > 0) below, an up above
+            s[S_PEND_DIR] = 0.0
+            changed = _record_crossing(pend > 0.0, s[S_PEND_POS], p, s, buf) or changed
+        elif pend * y > margin:  # back where it came from: no crossing
+            s[S_PEND_DIR] = 0.0
     # a side arms the trigger; a pending crossing from the other side may still confirm
     # until the plate is three margins into the new side
     pending = s[S_PREV_SIGN] == 1.0 and abs(y) < 3.0 * margin

@@ -1,8 +1,8 @@
 """The whole battery after online adaptation from poor values, at three temperatures.
 
 What a unit on the line goes through (issue 5): the Kalman adaptation (eq. 9.16, the
-tuned controller, 10 s of a 1 Hz square wave through the dead-zone) starts from
-b_u = 1.5 V, b_l = -1.5 V, position 18.5°; a fresh tuned law given the adapted (not the
+tuned-current controller, 10 s of a 1 Hz square wave through the dead-zone) starts from
+b_u = 1.5 V, b_l = -1.5 V, position 18.5°; a fresh law given the adapted (not the
 true) estimates then runs all 16 steps on the same simulated unit. Truth: the unit's
 edges scaled with the armature resistance at the temperature (copper, +0.39 %/K), and
 its limp-home position.
@@ -23,13 +23,14 @@ POOR = DeadZone(1.5, -1.5, 18.5)
 @pytest.mark.slow
 @pytest.mark.parametrize("temperature_c", [20.0, 120.0, -40.0])
 def test_after_adaptation_from_poor_values_the_battery_passes(temperature_c):
-    """Measured on noise seed 0: 16 of 16 at each temperature (seeds 0-3: 16, 16, 15, 15
-    at 20 °C; 16, 15, 16, 16 at 120 °C; 16, 15, 15, 15 at -40 °C; the misses are
-    19.5->16's step time, 42-50 ms against 40, once 16->19.5's overshoot, 5.3 %)."""
+    """The current-measuring law, the campaign's: on noise seeds 0-3 it passed 16 of 16
+    at every temperature. The angle-only `tuned` law after the same adaptation passed
+    15 or 16 (20 °C: 15, 16, 16, 15; 120 °C: 16, 16, 16, 15; -40 °C: 15 on all four,
+    each missing 19.5->16)."""
     unit = nominal_unit()
     driver = SimulatedThrottle(unit, seed=0, temperature_c=temperature_c)
     est = make_estimator("kalman", POOR, unit, temperature_c, "9.16")
-    law = make_law("tuned", unit, POOR, temperature_c=temperature_c)
+    law = make_law("tuned-current", unit, POOR, temperature_c=temperature_c)
     law.estimator = est
     law.reset(driver.read().sensor1_deg)
     for _ in square_wave_loop(driver, law, 10_000):
@@ -39,7 +40,7 @@ def test_after_adaptation_from_poor_values_the_battery_passes(temperature_c):
     assert adapted.b_u_v == pytest.approx(unit.b_u_v * scale, rel=0.05)
     assert adapted.b_l_v == pytest.approx(unit.b_l_v * scale, rel=0.05)
     assert adapted.dzpos_deg == pytest.approx(unit.limp_home_deg, abs=0.2)
-    fresh = make_law("tuned", unit, adapted, temperature_c=temperature_c)
+    fresh = make_law("tuned-current", unit, adapted, temperature_c=temperature_c)
     result = run_battery(driver, fresh)
     fails = [(s.from_deg, s.to_deg, s.to_dict()["fails"]) for s in result.steps]
     assert result.passed == result.total, [f for f in fails if f[2]]

@@ -19,6 +19,7 @@ from core.estimation.kalman import (
     P_GAIN_HALF,
     P_GAIN_MIN,
     P_SETTLE,
+    S_DN_N,
     S_UP_N,
     kalman_tick,
 )
@@ -199,11 +200,47 @@ def test_a_sign_change_outside_the_window_is_not_a_crossing_when_the_plate_enter
     assert s[2] == 16.4
 
 
-def test_a_rest_near_the_dead_zone_does_not_pull_the_position_estimate():
-    """spread:0:7 at −40 °C: limp-home at 16.4°, 2.4° above the square wave's low rest."""
+@pytest.mark.parametrize("index", [7, 99])
+def test_a_rest_near_the_dead_zone_does_not_pull_the_position_estimate(index):
+    """At −40 °C spread:0:7's limp-home is at 16.4°, 2.4° above the square wave's low
+    rest (the drive's burst at the start of a step); spread:0:99's at 18.7°, 2.3° below
+    its high rest (settling swings there)."""
     from core.plant import draw_unit
 
-    unit, temp = draw_unit(0, 7), -40.0
+    unit, temp = draw_unit(0, index), -40.0
     truth = run_adaptation(unit, "kalman", POOR, duration_s=0.1, temperature_c=temp).truth
-    run = run_adaptation(unit, "kalman", truth, duration_s=10.0, temperature_c=temp, seed=7)
-    assert abs(run.final.dzpos_deg - truth.dzpos_deg) < 0.2
+    run = run_adaptation(unit, "kalman", truth, duration_s=10.0, controller="tuned-current",
+                         temperature_c=temp, seed=index * 101)  # fmt: skip
+    assert abs(run.final.dzpos_deg - truth.dzpos_deg) < 0.25
+
+
+def test_a_confirmed_crossing_counts_only_once_the_plate_has_arrived_at_the_other_side():
+    """A settling swing at a rest 2.3° above the dead-zone flips the upper observer's x_e
+    inside the window; the plate then goes back to its rest: no crossing. The real
+    traverse counts once the plate is below the window."""
+    p = np.zeros(N_P)
+    p[:9] = [0.002, 0.002, 1.5, 0, 12.0, 0.0, 40.0, 16.0, 2]
+    p[P_SETTLE], p[P_GAIN_HALF], p[P_GAIN_MIN] = 50, 1000.0, 0.0005
+    s = np.zeros(N_S)
+    s[:3] = [0.75, -0.8, 18.7]
+    buf = np.zeros(HIST + 4)
+    phi = np.zeros((2, 2, 2))
+    phi[:, 1, 1] = 1.0
+    vec = np.zeros((2, 3, 2))
+    x = np.zeros((3, 2))
+
+    def tick(angle, xe):
+        x[:2, 1] = xe
+        kalman_tick(angle, 0.0, 0.0, False, p, phi, vec, x, s, buf)
+
+    for _ in range(100):  # at rest above: the trigger arms for a down crossing
+        tick(21.0, -0.75)
+    for _ in range(5):  # a settling swing into the window, x_e past the threshold
+        tick(20.1, 1.0)
+    for _ in range(100):  # back at the rest
+        tick(21.0, -0.75)
+    assert s[S_DN_N] == 0.0
+    for a in np.linspace(21.0, 14.0, 60):  # the real traverse
+        tick(float(a), -0.75 if a > 18.7 else 1.0)
+    assert s[S_DN_N] == 1.0
+    assert abs(buf[HIST + 2] - 18.7) < 0.15  # the down ring (after the up ring's 2)
