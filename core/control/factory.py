@@ -176,9 +176,12 @@ TUNED_CONFIG = {
 #:   rest at the far edge; the feed-forward uses the unit's own overlap band.
 #: * firmer weights (:data:`CURRENT_WEIGHTS`).
 #:
-#: Spread units 0-19 at 20 and -40 °C, true edges: 634/640 steps (``tuned``: 591). The
-#: campaign of 200 units at -40, 20 and 120 °C with adapted estimates: 504/600 pairs pass
-#: every step (``tuned``: 123/600). Nominal unit, true edges, seeds 0-9: 159, 158 and 159
+#: Positioning below the dead-zone holds the armature current at the holding value, not
+#: only the voltage (the kernel does that whenever the current is measured).
+#:
+#: Spread units 0-19 at 20 and -40 °C, true edges: 639/640 steps (``tuned``: 591). The
+#: campaign of 200 units at -40, 20 and 120 °C with adapted estimates: 565/600 pairs pass
+#: every step (``tuned``: 123/600). Nominal unit, true edges, seeds 0-9: 159, 159 and 160
 #: of 160 at 20, 120 and -40 °C.
 CURRENT_CONFIG = {
     "current_noise_a": 0.01,
