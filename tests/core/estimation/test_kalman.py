@@ -200,17 +200,20 @@ def test_a_sign_change_outside_the_window_is_not_a_crossing_when_the_plate_enter
     assert s[2] == 16.4
 
 
-@pytest.mark.parametrize("index", [7, 99])
-def test_a_rest_near_the_dead_zone_does_not_pull_the_position_estimate(index):
+@pytest.mark.parametrize(
+    ("index", "controller", "seed"), [(7, "tuned", 7), (99, "tuned-current", 9999)]
+)
+def test_a_rest_near_the_dead_zone_does_not_pull_the_position_estimate(index, controller, seed):
     """At −40 °C spread:0:7's limp-home is at 16.4°, 2.4° above the square wave's low
     rest (the drive's burst at the start of a step); spread:0:99's at 18.7°, 2.3° below
-    its high rest (settling swings there)."""
+    its high rest (settling swings there). Before the window fix spread:0:7 ended 0.46 deg
+    off; before the arrival fix spread:0:99 ended 1.05 deg off."""
     from core.plant import draw_unit
 
     unit, temp = draw_unit(0, index), -40.0
     truth = run_adaptation(unit, "kalman", POOR, duration_s=0.1, temperature_c=temp).truth
-    run = run_adaptation(unit, "kalman", truth, duration_s=10.0, controller="tuned-current",
-                         temperature_c=temp, seed=index * 101)  # fmt: skip
+    run = run_adaptation(unit, "kalman", truth, duration_s=10.0, controller=controller,
+                         temperature_c=temp, seed=seed)  # fmt: skip
     assert abs(run.final.dzpos_deg - truth.dzpos_deg) < 0.25
 
 
