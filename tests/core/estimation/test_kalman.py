@@ -171,15 +171,14 @@ def test_started_on_the_truth_a_spread_unit_stays_there(temperature_c):
     _within(run)
 
 
-def test_a_sign_change_outside_the_window_is_not_a_crossing_when_the_plate_enters_it():
-    """At the start of a step the drive's burst flips x_e while the plate still rests at
-    the old side, outside the window; the angle where the plate then enters the window
-    is no crossing (it took spread:0:7's position 0.6° low at −40 °C)."""
+def _held_xe_kernel(b_u, b_l, dzpos):
+    """The 9.16 kernel with observers that hold whatever x_e a tick is given: returns its
+    state, its buffer and ``tick(angle, x_e)``."""
     p = np.zeros(N_P)
     p[:9] = [0.002, 0.002, 1.5, 0, 12.0, 0.0, 40.0, 16.0, 2]
     p[P_SETTLE], p[P_GAIN_HALF], p[P_GAIN_MIN] = 50, 1000.0, 0.0005
     s = np.zeros(N_S)
-    s[:3] = [1.0, -1.2, 16.4]
+    s[:3] = [b_u, b_l, dzpos]
     buf = np.zeros(HIST + 4)
     phi = np.zeros((2, 2, 2))
     phi[:, 1, 1] = 1.0
@@ -190,6 +189,14 @@ def test_a_sign_change_outside_the_window_is_not_a_crossing_when_the_plate_enter
         x[:2, 1] = xe
         kalman_tick(angle, 0.0, 0.0, False, p, phi, vec, x, s, buf)
 
+    return s, buf, tick
+
+
+def test_a_sign_change_outside_the_window_is_not_a_crossing_when_the_plate_enters_it():
+    """At the start of a step the drive's burst flips x_e while the plate still rests at
+    the old side, outside the window; the angle where the plate then enters the window
+    is no crossing (it took spread:0:7's position 0.6° low at −40 °C)."""
+    s, _, tick = _held_xe_kernel(1.0, -1.2, 16.4)
     for _ in range(100):  # at rest below: x_e = −b_l, the trigger arms for an up crossing
         tick(14.0, 1.2)
     for _ in range(5):  # the burst: x_e negative while the plate has not moved
@@ -221,21 +228,7 @@ def test_a_confirmed_crossing_counts_only_once_the_plate_has_arrived_at_the_othe
     """A settling swing at a rest 2.3° above the dead-zone flips the upper observer's x_e
     inside the window; the plate then goes back to its rest: no crossing. The real
     traverse counts once the plate is below the window."""
-    p = np.zeros(N_P)
-    p[:9] = [0.002, 0.002, 1.5, 0, 12.0, 0.0, 40.0, 16.0, 2]
-    p[P_SETTLE], p[P_GAIN_HALF], p[P_GAIN_MIN] = 50, 1000.0, 0.0005
-    s = np.zeros(N_S)
-    s[:3] = [0.75, -0.8, 18.7]
-    buf = np.zeros(HIST + 4)
-    phi = np.zeros((2, 2, 2))
-    phi[:, 1, 1] = 1.0
-    vec = np.zeros((2, 3, 2))
-    x = np.zeros((3, 2))
-
-    def tick(angle, xe):
-        x[:2, 1] = xe
-        kalman_tick(angle, 0.0, 0.0, False, p, phi, vec, x, s, buf)
-
+    s, buf, tick = _held_xe_kernel(0.75, -0.8, 18.7)
     for _ in range(100):  # at rest above: the trigger arms for a down crossing
         tick(21.0, -0.75)
     for _ in range(5):  # a settling swing into the window, x_e past the threshold
