@@ -479,6 +479,7 @@ def position_tick(
     uv: np.ndarray,
     la: np.ndarray,
     lv: np.ndarray,
+    i_a: float,
 ) -> float:
     """One tick of impulsive positioning of a plate static friction holds off target.
 
@@ -490,6 +491,9 @@ def position_tick(
     position has been averaged. The amplitude learns from each knock's result (no
     motion: larger; past the target: smaller; short: a little larger) and is kept
     across steps, so the unit's own static friction sets it.
+
+    ``i_a`` is the measured armature current [A], NaN when the law does not regulate
+    it; when given, a hold brings the current to the holding value (:func:`_hold`).
     """
     w = int(tcfg[T_KNOCK_WIDTH])
     nw = int(tcfg[T_KNOCK_WAIT])
@@ -509,7 +513,7 @@ def position_tick(
     if cnt > KNOCK_SETTLE:
         ts[TS_KSUM] += y_deg - ts[TS_TARGET]
     if cnt < KNOCK_SETTLE + nw:
-        return ts[TS_KBASE]
+        return _hold(ts, tcfg, mp, i_a)
     e = ts[TS_KSUM] / (cnt - KNOCK_SETTLE)
     e0 = ts[TS_KE0]
     band = tcfg[T_KNOCK_BAND]
@@ -529,7 +533,7 @@ def position_tick(
     if e * ts[TS_DIR] < 0.0:
         band = max(band, tcfg[T_KNOCK_SHORT])
     if abs(e) <= band:
-        return ts[TS_KBASE]
+        return _hold(ts, tcfg, mp, i_a)
     ts[TS_KCNT] = 0.0
     ts[TS_KSUM] = 0.0
     # the plate moved a little: the holding voltage at its new angle
@@ -538,6 +542,20 @@ def position_tick(
     ts[TS_KE0] = e
     ts[TS_KSEQ] = 2.0 * w - 1.0
     return ts[TS_KBASE] + _knock(ts, vmax) * ts[TS_KSIGN]
+
+
+@njit(cache=True, inline="always")
+def _hold(ts: np.ndarray, tcfg: np.ndarray, mp: np.ndarray, i_a: float) -> float:
+    """The holding voltage [V]; with the current measured (``i_a`` not NaN), the voltage
+    that brings the armature current to the holding value in one sample. Positioning may
+    take over from a loop that has just pumped the current (a -10 V spike broke
+    spread:0:49 away at 8 deg, -40 C); at the holding voltage that excess decays with
+    L/R (37 ms) and drove the plate 0.8 deg on."""
+    if i_a != i_a:
+        return ts[TS_KBASE]
+    a_rl = tcfg[T_ARM_DECAY]
+    v = (ts[TS_KBASE] - a_rl * mp[M_R] * i_a) / (1.0 - a_rl)
+    return min(tcfg[T_VMAX], max(-tcfg[T_VMAX], v))
 
 
 @njit(cache=True, inline="always")
@@ -728,15 +746,9 @@ def tick_trajectory(
         _track_current(ts, tcfg, ts[TS_VHOLD], 0.0, mp)
         return ts[TS_VHOLD]
     if ts[TS_KMODE] != 0.0:
-        v = position_tick(y_deg, tcfg, ts, dz, b_u, b_l, mp, ua, uv, la, lv)
-        if quiet and ts[TS_KSEQ] == 0.0 and v == ts[TS_KBASE] and i_meas_a == i_meas_a:
-            # holding: the armature current to the holding value, not just the voltage.
-            # Positioning may take over from a loop that has just pumped the current
-            # (a -10 V spike broke spread:0:49 away at 8 deg, -40 C); at the holding
-            # voltage that excess decays with L/R (37 ms) and drove the plate 0.8 deg on
-            a_rl = tcfg[T_ARM_DECAY]
-            v = (ts[TS_KBASE] - a_rl * mp[M_R] * i_meas_a) / (1.0 - a_rl)
-            v = min(tcfg[T_VMAX], max(-tcfg[T_VMAX], v))
+        v = position_tick(
+            y_deg, tcfg, ts, dz, b_u, b_l, mp, ua, uv, la, lv, i_meas_a if quiet else math.nan
+        )
         st[S_V] = v
         _track_current(ts, tcfg, v, 0.0, mp)
         return v
