@@ -41,7 +41,10 @@ leaves the loop 1–1.5° behind it, and the loop's catching up overshot. With
 *crossing stop* the plan does what the plate does: it stops at the near edge of the
 overlap band, a one-sample current controller drives the armature current to the far
 edge's holding value (``b / R``), and the plan starts again from rest at the far edge,
-at the bandwidth of what remains of the step.
+at the bandwidth of what remains of the step. Inside the band the plate goes where the
+current puts it, so for a target at or just beyond the band's far edge the flip runs
+along a ramp (``CROSS_RAMP_A_MS``) instead of at full voltage, which threw the plate out
+of the band at about 110 °/s and past such a target.
 """
 
 from __future__ import annotations
@@ -106,12 +109,17 @@ N_TCONFIG = 17
     TS_XCNT,
     TS_XIFAR,
     TS_IM,
-) = range(24)
-N_TSTATE = 24
+    TS_XRAMP,
+) = range(25)
+N_TSTATE = 25
 #: a crossing ends when the armature current is this close to the far side's [A], or
 #: after this many samples
 CROSS_DONE_A = 0.03
-CROSS_MAX = 25
+CROSS_MAX = 40
+#: a crossing to a target this close beyond the overlap band's far edge [deg] flips the
+#: current along a ramp of CROSS_RAMP_A_MS [A/ms]
+CROSS_SHORT_DEG = 0.2
+CROSS_RAMP_A_MS = 0.06
 #: a stuck plate moves when the motor's current exceeds this many times the kinetic
 #: friction (the static friction; the thesis' Table 1: 0.31 / 0.22 V below, 0.046 / 0.034 V above)
 STATIC_PER_KINETIC = 1.4
@@ -723,9 +731,18 @@ def tick_trajectory(
             ts[TS_XMODE] = 1.0
             ts[TS_XCNT] = 0.0
             ts[TS_XIFAR] = (b_u if dirn > 0.0 else b_l) / mp[M_R]
+            ts[TS_XRAMP] = i_now if dirn * (r - dz) < xw + CROSS_SHORT_DEG else math.nan
         if ts[TS_XMODE] != 0.0:
             ts[TS_XCNT] += 1.0
             ifar = ts[TS_XIFAR]
+            i_set = ifar
+            if ts[TS_XRAMP] == ts[TS_XRAMP]:
+                # a target close beyond the band: inside it the plate goes where the
+                # current puts it, and a flip at full voltage threw it out of the band
+                # at 110 deg/s, 0.3 deg past the target (spread:0:163, 19.5 -> 16)
+                ts[TS_XRAMP] += dirn * CROSS_RAMP_A_MS * h * 1e3
+                if dirn * (ts[TS_XRAMP] - ifar) < 0.0:
+                    i_set = ts[TS_XRAMP]
             ts[TS_P], ts[TS_V], ts[TS_A], ts[TS_J] = p_d, 0.0, 0.0, 0.0
             for q in range(phi.shape[1]):
                 xh[0, q] = 0.0
@@ -735,7 +752,7 @@ def tick_trajectory(
                 ts[TS_XDONE] = 1.0
                 ts[TS_P] = dz + dirn * max(xw, dirn * (y_deg - dz))
             a_rl = tcfg[T_ARM_DECAY]
-            v = mp[M_R] * (ifar - a_rl * i_now) / (1.0 - a_rl)
+            v = mp[M_R] * (i_set - a_rl * i_now) / (1.0 - a_rl)
             v = min(tcfg[T_VMAX], max(-tcfg[T_VMAX], v))
             _track_current(ts, tcfg, v, 0.0, mp)
             st[S_V] = v

@@ -169,3 +169,40 @@ def test_settings_the_law_cannot_use_are_refused(changes, match):
     cfg = _law().config
     with pytest.raises(ValueError, match=match):
         dataclasses.replace(cfg, **changes)
+
+
+def _short_crossing(index: int, temperature_c: float) -> tuple[float, list[float]]:
+    """19.5 -> 16 deg on a spread unit whose limp-home sits just above 16 deg, with the
+    limp-home estimate 0.07 deg high (what adaptation left on these units in the
+    campaign): the step's overshoot [%] and the measured current per crossing sample."""
+    from app.campaign.pair import truth_dead_zone
+    from core.control import trajectory as T
+    from core.plant import draw_unit
+
+    unit = draw_unit(0, index)
+    true = truth_dead_zone(unit, temperature_c)
+    dz = DeadZone(true.b_u_v, true.b_l_v, true.dzpos_deg + 0.07)
+    law = make_law("tuned-current", unit, dz, temperature_c=temperature_c)
+    drv = SimulatedThrottle(unit, seed=index, temperature_c=temperature_c)
+    seen: list[float] = []
+
+    def watch() -> None:
+        if law._ts[T.TS_XMODE] != 0.0 and law._ts[T.TS_TARGET] == 16.0:
+            seen.append(drv.read().current_a)
+
+    res = run_battery(drv, law, steps=(("through", 19.5, 16.0),), on_tick=watch)
+    return res.steps[0].metrics.overshoot_pct, seen
+
+
+@pytest.mark.parametrize("index", [163, 78, 159])
+def test_a_crossing_to_a_target_at_the_band_ramps_the_current(index):
+    """Inside the overlap band the plate goes where the current puts it. A target just
+    beyond the band's far edge (here 16 deg, limp-home 16.1-16.3 deg) was overshot by a
+    flip at full voltage, which threw the plate out of the band at about 110 deg/s:
+    9.4, 10.0 and 6.6 % on these units before the ramp; the current now flips along one."""
+    overshoot, seen = _short_crossing(index, 20.0)
+    assert len(seen) >= 10, len(seen)  # about 1 A at 0.06 A/ms, not 6 samples at 12 V
+    steps = np.abs(np.diff(seen))
+    assert np.max(steps[1:]) < 0.1, steps
+    assert seen[0] > 0.3 and seen[-1] < -0.3
+    assert overshoot <= 5.0, overshoot
