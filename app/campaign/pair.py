@@ -10,9 +10,11 @@ Dead-zone estimates (``dead_zone``):
   ``dead_zone_source`` and ``calibration_error``;
 * ``adapted`` — what a unit on the line goes through: start-up calibration, then
   ``ADAPT_S`` of Kalman adaptation (eq. 9.16) in the closed loop with a square wave
-  through the dead-zone, starting from the calibration (or, if it failed, from the
-  data-sheet values), all on the same simulated unit; the battery then runs on a fresh
-  law with the adapted estimates (what an approved parameter set holds).
+  through the dead-zone (``ADAPT_SWING_DEG`` either side of the limp-home position the
+  adaptation starts from, so both crossings are alike), starting from the calibration
+  (or, if it failed, from the data-sheet values), all on the same simulated unit; the
+  battery then runs on a fresh law with the adapted estimates (what an approved
+  parameter set holds).
 
 The result is a plain dict (JSON-ready, cheap to pickle back from a worker).
 """
@@ -35,6 +37,11 @@ DEAD_ZONE_SOURCES = ("truth", "calibration", "adapted")
 #: seconds of online adaptation per pair (the thesis' observer took 15–20 s; issue 5's
 #: target is 10 s from poor values)
 ADAPT_S = 10.0
+#: the adaptation's square wave swings this far either side of the limp-home position
+#: it starts from [deg] (the fixed 14/21 deg wave, 17.5 ± 3.5, crossed a unit at
+#: 19 deg 2 deg short of one end: its position estimate came out 0.05 deg low per deg
+#: of limp-home above 17.5, and high below)
+ADAPT_SWING_DEG = 3.5
 
 
 @dataclass(frozen=True)
@@ -76,7 +83,11 @@ def _adapted(
     law = make_law(task.controller, unit, start, temperature_c=task.temperature_c)
     law.estimator = est
     law.reset(driver.read().sensor1_deg)
-    for _ in square_wave_loop(driver, law, round(ADAPT_S * 1000)):
+    centre = start.dzpos_deg
+    n = round(ADAPT_S * 1000)
+    for _ in square_wave_loop(
+        driver, law, n, low_deg=centre - ADAPT_SWING_DEG, high_deg=centre + ADAPT_SWING_DEG
+    ):
         pass
     return est.estimate
 

@@ -173,14 +173,16 @@ TUNED_CONFIG = {
 #:   step on spread units.
 #: * ``crossing_stop``: the plan stops at the overlap band while the armature flips its
 #:   current by both preloads (the plate sits at limp-home meanwhile), then goes on from
-#:   rest at the far edge; the feed-forward uses the unit's own overlap band.
+#:   rest at the far edge; the feed-forward uses the unit's own overlap band. For a
+#:   target within 0.2 deg beyond the band the current flips along a ramp: inside the
+#:   band the plate follows the current, and a flip at full voltage threw it past.
 #: * firmer weights (:data:`CURRENT_WEIGHTS`).
 #:
 #: Positioning below the dead-zone holds the armature current at the holding value, not
 #: only the voltage (the kernel does that whenever the current is measured).
 #:
 #: Spread units 0-19 at 20 and -40 °C, true edges: 639/640 steps (``tuned``: 591). The
-#: campaign of 200 units at -40, 20 and 120 °C with adapted estimates: 565/600 pairs pass
+#: campaign of 200 units at -40, 20 and 120 °C with adapted estimates: 573/600 pairs pass
 #: every step (``tuned``: 123/600). Nominal unit, true edges, seeds 0-9: 159, 159 and 160
 #: of 160 at 20, 120 and -40 °C.
 CURRENT_CONFIG = {

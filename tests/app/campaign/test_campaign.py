@@ -64,3 +64,22 @@ def test_an_adapted_pair_calibrates_adapts_and_lands_near_the_truth() -> None:
     assert got["b_l_v"] == pytest.approx(truth.b_l_v, rel=0.05)
     assert got["dzpos_deg"] == pytest.approx(truth.dzpos_deg, abs=0.2)
     assert rec["total_steps"] == 16
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index", [26, 199, 163])
+def test_the_adaptation_swings_about_the_units_own_limp_home(index: int) -> None:
+    """Limp-home at 18.95, 18.86 and 16.19 deg: the fixed 14/21 deg square wave left the
+    position estimates 0.155 deg low, 0.126 low and 0.067 high (the calibration had them
+    within 0.01 deg); a wave centred on the calibrated position keeps them within 0.06."""
+    from app.campaign.pair import PairTask, _adapted, _calibrated
+    from hardware.simulated import SimulatedThrottle
+
+    unit = draw_unit(0, index)
+    task = PairTask(0, index, 20.0, index * 101 + 1, dead_zone="adapted")
+    driver = SimulatedThrottle(unit, seed=task.noise_seed, temperature_c=20.0)
+    start, error = _calibrated(driver)
+    assert start is not None, error
+    assert abs(start.dzpos_deg - unit.limp_home_deg) < 0.02
+    got = _adapted(driver, unit, task, start)
+    assert abs(got.dzpos_deg - unit.limp_home_deg) < 0.06, got
