@@ -561,8 +561,16 @@ def _hold(ts: np.ndarray, tcfg: np.ndarray, mp: np.ndarray, i_a: float) -> float
     L/R (37 ms) and drove the plate 0.8 deg on."""
     if i_a != i_a:
         return ts[TS_KBASE]
+    return _current_to(ts[TS_KBASE] / mp[M_R], i_a, tcfg, mp)
+
+
+@njit(cache=True, inline="always")
+def _current_to(i_set: float, i_now: float, tcfg: np.ndarray, mp: np.ndarray) -> float:
+    """The voltage [V] that takes the armature current from ``i_now`` to ``i_set`` [A] in
+    one sample (the current decays by ``T_ARM_DECAY`` per sample at standstill), within
+    the motor's limit."""
     a_rl = tcfg[T_ARM_DECAY]
-    v = (ts[TS_KBASE] - a_rl * mp[M_R] * i_a) / (1.0 - a_rl)
+    v = mp[M_R] * (i_set - a_rl * i_now) / (1.0 - a_rl)
     return min(tcfg[T_VMAX], max(-tcfg[T_VMAX], v))
 
 
@@ -751,9 +759,7 @@ def tick_trajectory(
                 ts[TS_XMODE] = 0.0
                 ts[TS_XDONE] = 1.0
                 ts[TS_P] = dz + dirn * max(xw, dirn * (y_deg - dz))
-            a_rl = tcfg[T_ARM_DECAY]
-            v = mp[M_R] * (i_set - a_rl * i_now) / (1.0 - a_rl)
-            v = min(tcfg[T_VMAX], max(-tcfg[T_VMAX], v))
+            v = _current_to(i_set, i_now, tcfg, mp)
             _track_current(ts, tcfg, v, 0.0, mp)
             st[S_V] = v
             st[S_REGION] = 0 if dirn > 0.0 else 1
