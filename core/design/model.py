@@ -141,8 +141,8 @@ def evaluate_ss(
     c = np.asarray(C, dtype=float).reshape(1, -1)
     d = float(np.asarray(D, dtype=float).reshape(-1)[0])
     w = np.atleast_1d(np.asarray(frequencies_rad_s, dtype=float))
-    eye = np.eye(a.shape[0])
-    out = np.empty(w.shape, dtype=np.complex128)
-    for i, z in enumerate(np.exp(1j * w * h_s)):
-        out[i] = (c @ np.linalg.solve(z * eye - a, b))[0, 0] + d
-    return out
+    # one batched solve of (zI − A) x = B over the grid (the same LAPACK solve per z)
+    z = np.exp(1j * w.ravel() * h_s)
+    pencil = z[:, None, None] * np.eye(a.shape[0]) - a
+    x = np.linalg.solve(pencil, np.broadcast_to(b, (z.size, *b.shape)))
+    return ((c @ x)[:, 0, 0] + d).reshape(w.shape)
