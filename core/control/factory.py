@@ -194,6 +194,7 @@ CURRENT_CONFIG = {
     "current_disturbance_noise": 0.01,
     "crossing_stop": True,
     "feedforward_band_min_deg": 0.0,
+    "track_resistance": True,
 }
 
 

@@ -146,6 +146,21 @@ class InverseModel:
             rise_below_v=rise_below[1] if rise_below else (0.0, kb * to_v),
         )
 
+    def at_resistance_ratio(self, ratio: float) -> InverseModel:
+        """The model with the armature resistance ``ratio`` times its own: every quantity
+        in motor volts (the static maps' rise, the kinetic friction) scales with it, the
+        torques they stand for do not."""
+        from dataclasses import replace
+
+        return replace(
+            self,
+            resistance_ohm=self.resistance_ohm * ratio,
+            friction_above_v=self.friction_above_v * ratio,
+            friction_below_v=self.friction_below_v * ratio,
+            rise_above_v=tuple(v * ratio for v in self.rise_above_v),
+            rise_below_v=tuple(v * ratio for v in self.rise_below_v),
+        )
+
     def pack(
         self, h_s: float | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

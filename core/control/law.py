@@ -8,7 +8,9 @@ updates ``b_u``, ``b_l`` and the dead-zone position each tick.
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -17,10 +19,13 @@ import scipy.linalg
 
 from core.control import kernel as K
 from core.control import trajectory as T
-from core.control.inverse import InverseModel
+from core.control.inverse import M_R, InverseModel
 from core.control.tracking import TrajectoryTracking
 from core.control.trajectory_config import KNOCK_STILL
-from core.design.lqg import LqgDesign
+from core.design.lqg import LqgDesign, LqgGains
+
+#: what the kernels' matrices are built from: a full design or its gains alone
+Gains = LqgDesign | LqgGains
 
 COMPENSATIONS = {
     "none": K.COMP_NONE,
@@ -237,12 +242,66 @@ class _TwoStage:
     settled: int = 0
 
 
-def _steady_state(design: LqgDesign) -> tuple[np.ndarray, float]:
+def _scipy_log(a: np.ndarray) -> np.ndarray:
+    """The real matrix logarithm (scipy's inverse scaling and squaring)."""
+    return np.real(scipy.linalg.logm(a))
+
+
+def _eigen_log(a: np.ndarray) -> np.ndarray:
+    """The real matrix logarithm from the eigen-decomposition: the same matrix to
+    rounding for a diagonalisable ``a`` at a small fraction of :func:`_scipy_log`'s
+    cost (which serves when the eigenvectors are nearly dependent)."""
+    w, v = np.linalg.eig(a)
+    if np.any(w == 0) or np.linalg.cond(v) > EIGEN_LOG_MAX_COND:
+        return _scipy_log(a)
+    return np.real(v @ np.diag(np.log(w.astype(complex))) @ np.linalg.inv(v))
+
+
+def _steady_state(design: Gains) -> tuple[np.ndarray, float]:
     A, B, C = design.model.A, design.model.B, design.model.C
     n = A.shape[0]
     x_per_u = np.linalg.solve(np.eye(n) - A, B).ravel()
     g0 = float(C.ravel() @ x_per_u)
     return x_per_u / g0, 1.0 / g0
+
+
+#: the eigenvector matrix's condition number up to which :func:`_eigen_log` trusts it
+EIGEN_LOG_MAX_COND = 1e8
+#: a law tracking the resistance keeps its scheduled design until another is nearer to
+#: the ratio by this fraction of the schedule's spacing
+SCHEDULE_HYSTERESIS = 0.5
+
+
+@dataclass(frozen=True)
+class _FeedbackState:
+    """The feedback's state at a change of model: the disturbance estimate's voltage
+    gain, the region's state feedback, the observer state and the integrator."""
+
+    gain: float
+    ll: np.ndarray
+    xh: np.ndarray
+    xi: float
+
+
+@dataclass(frozen=True)
+class RegionMatrices:
+    """The compiled kernels' matrices of the two regions (row 0 above, row 1 below):
+    the augmented model ``phi``/``gam``/``co`` (state plus input disturbance), the
+    observer gain ``kk`` and state feedback ``ll``, the steady state per degree
+    ``nx``/``nu``, and the current-measuring observer's model ``phic`` and gain ``kkc``."""
+
+    phi: np.ndarray
+    gam: np.ndarray
+    co: np.ndarray
+    kk: np.ndarray
+    ll: np.ndarray
+    nx: np.ndarray
+    nu: np.ndarray
+    kkc: np.ndarray
+    phic: np.ndarray
+
+    def copy(self) -> RegionMatrices:
+        return RegionMatrices(**{k: v.copy() for k, v in self.__dict__.items()})
 
 
 @dataclass
@@ -255,33 +314,26 @@ class ControlLaw:
     config: LawConfig = field(default_factory=LawConfig)
     estimator: Estimator | None = None
     inverse: InverseModel | None = None
+    #: designs at other armature resistances, as (ratio to the inverse model's R, above,
+    #: below): the law switches to the nearest when it tracks the resistance
+    resistance_schedule: tuple[tuple[float, LqgGains, LqgGains], ...] = ()
 
     def __post_init__(self) -> None:
         n = self.above.model.A.shape[0]
         if self.below.model.A.shape[0] != n:
             raise ValueError("above and below designs must have the same order")
         m = n + 1
-        self._phi = np.zeros((2, m, m))
-        self._gam = np.zeros((2, m))
-        self._co = np.zeros((2, m))
-        self._kk = np.zeros((2, m))
-        self._ll = np.zeros((2, m))
-        self._nx = np.zeros((2, n))
-        self._nu = np.zeros(2)
-        for j, d in enumerate((self.above, self.below)):
-            A, B, C = d.model.A, d.model.B, d.model.C
-            self._phi[j, :n, :n] = A
-            self._phi[j, :n, n] = B.ravel()
-            self._phi[j, n, n] = 1.0
-            self._gam[j, :n] = B.ravel()
-            self._co[j, :n] = C.ravel()
-            self._kk[j] = np.asarray(d.K).ravel()
-            self._ll[j] = np.asarray(d.L).ravel()
-            self._nx[j], self._nu[j] = _steady_state(d)
-        self._kkc = np.zeros((2, 2, m))
-        self._phic = self._phi.copy()
-        if self.config.current_noise_a > 0:
-            self._current_observer()
+        mats = self._region_matrices(self.above, self.below, self.inverse)
+        self._phi, self._gam, self._co = mats.phi, mats.gam, mats.co
+        self._kk, self._ll, self._nx, self._nu = mats.kk, mats.ll, mats.nx, mats.nu
+        self._kkc, self._phic = mats.kkc, mats.phic
+        #: the region matrices at each scheduled resistance ratio (see ``resistance_schedule``)
+        #: and the one running (None: the law's own design)
+        self._schedule_index: int | None = None
+        self._scheduled = tuple(
+            (ratio, mats.copy() if ratio == 1.0 else self._scheduled_matrices(ratio, a, b))
+            for ratio, a, b in self.resistance_schedule
+        )
         self._xh = np.zeros((4, m))
         self._xi = np.zeros(2)
         self._st = np.zeros(K.N_STATE)
@@ -320,7 +372,55 @@ class ControlLaw:
             self._edges0 = (self.dead_zone.b_u_v, self.dead_zone.b_l_v)
         self.set_dead_zone(self.dead_zone)
 
-    def _current_observer(self) -> None:
+    def _scheduled_matrices(self, ratio: float, above: Gains, below: Gains) -> RegionMatrices:
+        if self.inverse is None:
+            raise ValueError("a resistance schedule needs the law's inverse model")
+        inverse = self.inverse.at_resistance_ratio(ratio)
+        return self._region_matrices(above, below, inverse, log=_eigen_log)
+
+    def _region_matrices(
+        self,
+        above: Gains,
+        below: Gains,
+        inverse: InverseModel | None,
+        log: Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> RegionMatrices:
+        """The kernels' matrices of a design pair (the current observer on ``inverse``)."""
+        n = above.model.A.shape[0]
+        m = n + 1
+        mats = RegionMatrices(
+            phi=np.zeros((2, m, m)),
+            gam=np.zeros((2, m)),
+            co=np.zeros((2, m)),
+            kk=np.zeros((2, m)),
+            ll=np.zeros((2, m)),
+            nx=np.zeros((2, n)),
+            nu=np.zeros(2),
+            kkc=np.zeros((2, 2, m)),
+            phic=np.zeros((2, m, m)),
+        )
+        for j, d in enumerate((above, below)):
+            A, B, C = d.model.A, d.model.B, d.model.C
+            mats.phi[j, :n, :n] = A
+            mats.phi[j, :n, n] = B.ravel()
+            mats.phi[j, n, n] = 1.0
+            mats.gam[j, :n] = B.ravel()
+            mats.co[j, :n] = C.ravel()
+            mats.kk[j] = np.asarray(d.K).ravel()
+            mats.ll[j] = np.asarray(d.L).ravel()
+            mats.nx[j], mats.nu[j] = _steady_state(d)
+        mats.phic[:] = mats.phi
+        if self.config.current_noise_a > 0:
+            self._current_observer(mats, (above, below), inverse, log or _scipy_log)
+        return mats
+
+    def _current_observer(
+        self,
+        mats: RegionMatrices,
+        designs: tuple[Gains, Gains],
+        inv: InverseModel | None,
+        log: Callable[[np.ndarray], np.ndarray],
+    ) -> None:
         """Observer designs that also measure the armature current (physical basis).
 
         With the current measured, the angle is no longer the only window on the
@@ -329,27 +429,26 @@ class ControlLaw:
         noises (angle: the design's; current: ``current_noise_a``). The model, the
         input-disturbance state and the state feedback stay the region's.
         """
-        if self.inverse is None or self._phi.shape[1] != 4:
+        if inv is None or mats.phi.shape[1] != 4:
             raise ValueError(
                 "current_noise_a needs the trajectory law's physical basis [θ, ω, i] "
                 "and an inverse model"
             )
-        inv = self.inverse
-        for j, d in enumerate((self.above, self.below)):
-            a = self._phi[j].copy()
+        for j, d in enumerate(designs):
+            a = mats.phi[j].copy()
             if self.config.torque_disturbance:
                 # the disturbance as a torque on the plate (in volts at stall, so the
                 # feedback's -d still cancels it at rest): the ZOH effect over a sample
                 n = a.shape[0] - 1
                 h = self.config.h_s
-                a_c = np.real(scipy.linalg.logm(a[:n, :n])) / h
+                a_c = log(a[:n, :n]) / h
                 big = np.zeros((n + 1, n + 1))
                 big[:n, :n] = a_c * h
                 km, r, jm = inv.torque_constant_nm_per_a, inv.resistance_ohm, inv.inertia_kgm2
                 big[1, n] = km / (r * jm) * h
                 a[:n, n] = scipy.linalg.expm(big)[:n, n]
-            self._phic[j] = a
-            c = np.vstack([self._co[j], [0.0, 0.0, 1.0, 0.0]])
+            mats.phic[j] = a
+            c = np.vstack([mats.co[j], [0.0, 0.0, 1.0, 0.0]])
             obs = d.weights.observer
             q = np.asarray(obs.R1, dtype=float).copy()
             if self.config.current_disturbance_noise > 0:
@@ -357,7 +456,7 @@ class ControlLaw:
             rn = np.diag([float(np.asarray(obs.R2).ravel()[0]), self.config.current_noise_a**2])
             p = scipy.linalg.solve_discrete_are(a.T, c.T, q, rn)
             gain = a @ p @ c.T @ np.linalg.inv(c @ p @ c.T + rn)
-            self._kkc[j] = gain.T
+            mats.kkc[j] = gain.T
 
     # --- reference handling ----------------------------------------------------------
     def check_reference(self, reference_deg: float) -> None:
@@ -441,10 +540,7 @@ class ControlLaw:
             current_a = current_a - self.config.current_offset_a
         if self._tracking is not None:
             tr = self._tracking
-            if tr.resistance is not None:
-                ratio = tr.follow_resistance(angle_deg, current_a)
-                if ratio is not None:
-                    self._rescale(ratio)
+            tr.follow_resistance(angle_deg, current_a)
             v = self._tick_trajectory(tr, angle_deg, current_a)
             tr.last_v = v
         else:
@@ -459,6 +555,9 @@ class ControlLaw:
         self, tr: TrajectoryTracking, angle_deg: float, current_a: float | None
     ) -> float:
         if self._reference != tr.target_deg:
+            ratio = tr.take_resistance()
+            if ratio is not None:
+                self._switch_resistance(tr, ratio)
             tr.retarget(self._reference, float(tr.s["p"]), self.dead_zone.dzpos_deg, self._xh)
         return T.tick_trajectory(
             angle_deg,
@@ -505,13 +604,77 @@ class ControlLaw:
         )
 
     # --- estimates and telemetry -----------------------------------------------------
-    def _rescale(self, ratio: float) -> None:
-        """After the model's voltages were rescaled to the tracked resistance: the
-        dead-zone edges too, unless an estimator adapts them."""
+    def _switch_resistance(self, tr: TrajectoryTracking, ratio: float) -> None:
+        """Run from now on at the tracked resistance ``ratio``: the model's voltages, the
+        dead-zone edges (unless an estimator adapts them) and the region matrices of the
+        nearest scheduled design, without a bump in the voltage (:meth:`_bumpless`)."""
+        j = int(self._st[K.S_REGION])
+        p = float(tr.s["p"])
+        held_before = tr.static_voltage(p, self.dead_zone)
+        before = _FeedbackState(
+            self._disturbance_gain(j), self._ll[j].copy(), self._xh[0].copy(), float(self._xi[0])
+        )
+        tr.rescale(ratio)
         if self.estimator is None:
             b_u, b_l = self._edges0
             dz = self.dead_zone
             self.set_dead_zone(DeadZone(b_u * ratio, b_l * ratio, dz.dzpos_deg))
+        redesigned = False
+        if self._scheduled:
+            k = self._scheduled_design(ratio)
+            redesigned = k != self._schedule_index
+            self._schedule_index = k
+            mats = self._scheduled[k][1]
+            for name in ("phi", "gam", "co", "kk", "ll", "nx", "nu", "kkc", "phic"):
+                np.copyto(getattr(self, f"_{name}"), getattr(mats, name))
+        held_change = tr.static_voltage(p, self.dead_zone) - held_before
+        self._bumpless(j, held_change, before, restart=redesigned)
+
+    def _scheduled_design(self, ratio: float) -> int:
+        """The scheduled design for a resistance ratio: the nearest, unless the running
+        one is within a hysteresis of it (no chatter about a midpoint)."""
+
+        def distance(i: int) -> float:
+            return abs(math.log(self._scheduled[i][0] / ratio))
+
+        best = min(range(len(self._scheduled)), key=distance)
+        now = self._schedule_index
+        if now is None or len(self._scheduled) < 2:
+            return best
+        spacing = min(math.log(b[0] / a[0]) for a, b in itertools.pairwise(self._scheduled))
+        return now if distance(now) - distance(best) < SCHEDULE_HYSTERESIS * spacing else best
+
+    def _disturbance_gain(self, j: int) -> float:
+        """How much the voltage falls per volt of the disturbance estimate (its own −d̂,
+        and with the torque disturbance the current it asks for, ``L_i d̂ / R``)."""
+        tr = self._tracking
+        if tr is None or not (self.config.torque_disturbance and self.measures_current):
+            return 1.0
+        return 1.0 + float(self._ll[j, 2]) / float(tr.mp[M_R])
+
+    def _bumpless(
+        self, j: int, held_change_v: float, before: _FeedbackState, *, restart: bool
+    ) -> None:
+        """Keep the voltage the law applies across a change of model.
+
+        The disturbance estimate gives back what the holding voltage gained. With a new
+        design (``restart``), what the observer and the integrator had settled to at the
+        hold was mostly the old model's error: the observer restarts at rest with the
+        whole feedback voltage in its disturbance estimate and the integrator cleared,
+        and then re-learns under the new model.
+        """
+        xh = self._xh
+        n = xh.shape[1] - 1
+        gain = self._disturbance_gain(j)
+        if not restart:
+            xh[0, n] = (before.gain * before.xh[n] + held_change_v) / gain
+            return
+        feedback_v = -before.gain * before.xh[n] - before.ll[n] * before.xi
+        for q in range(n):
+            feedback_v -= before.ll[q] * before.xh[q]
+        xh[0, :n] = 0.0
+        xh[0, n] = (held_change_v - feedback_v) / gain
+        self._xi[0] = 0.0
 
     @property
     def resistance_ratio(self) -> float:

@@ -7,13 +7,12 @@ commissioned at one temperature runs at another only if the law knows R now. Whe
 current is measured, a still plate tells it: with the plate and the armature at rest
 (``ω = 0``, ``di/dt = 0``) the motor's equation is ``u = R i``. Each window of
 ``window`` samples in which the angle and the current barely move, and the current is
-large enough to measure R by, gives ``R = Σu / Σi``; a first-order filter over those
-windows follows the slow thermal drift without the noise of any one window.
+large enough to measure R by, adds to a least-squares fit of ``u = R i``. The law takes
+a new R only when a step begins, so no hold or transient sees its model change.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,52 +27,88 @@ class ResistanceTracking:
     still_deg: float = 0.01
     still_current_a: float = 0.003
     min_current_a: float = 0.15
-    #: the filter's time constant in accepted windows
-    windows_per_tau: float = 2.0
+    #: the least-squares fit's memory in accepted windows (forgetting 1 − 1/memory)
+    memory_windows: float = 60.0
+    #: the commissioned R counts as this many windows at ``min_current_a`` before any data
+    prior_windows: float = 2.0
+    #: the law takes a new ratio (at its next step) when it moved this much [fraction],
+    #: and not before this many windows were fitted
+    apply_step: float = 0.01
+    min_windows: int = 8
     #: the estimate stays within these factors of the commissioned R (−40…120 °C and more)
-    bounds: tuple[float, float] = (0.6, 1.7)
+    bounds: tuple[float, float] = (0.6, 1.8)
 
 
 class ResistanceTracker:
-    """The armature resistance's ratio to the commissioned value, from still windows."""
+    """The armature resistance's ratio to the commissioned value, from still windows.
+
+    Each accepted window contributes its mean voltage ``ū`` and current ``ī`` to a
+    least-squares fit of ``ū = R ī`` through the origin with exponential forgetting:
+    ``R = Σ λᵏ ū ī / Σ λᵏ ī²``. Windows at a large current weigh most (their ratio is
+    the least disturbed by the current's noise and offset), and the forgetting follows a
+    slow thermal drift. The commissioned R enters as a weak prior that the data outweighs
+    after a few windows.
+    """
 
     def __init__(self, commissioned_ohm: float, cfg: ResistanceTracking | None = None) -> None:
         if not commissioned_ohm > 0:
             raise ValueError(f"commissioned_ohm={commissioned_ohm} must be positive")
         self.cfg = cfg or ResistanceTracking()
         self.commissioned_ohm = float(commissioned_ohm)
-        self.ratio = 1.0
         n = self.cfg.window
         self._angle = np.zeros(n)
         self._current = np.zeros(n)
         self._voltage = np.zeros(n)
         self._k = 0
-        self._gain = 1.0 - math.exp(-1.0 / self.cfg.windows_per_tau)
+        self._forget = 1.0 - 1.0 / self.cfg.memory_windows
+        prior = self.cfg.prior_windows * self.cfg.min_current_a**2
+        self._sum_ii = prior
+        self._sum_ui = prior * self.commissioned_ohm
+        #: windows accepted so far
+        self.windows = 0
+        #: the ratio the law runs with (changed only by :meth:`take`)
+        self.applied = 1.0
+
+    @property
+    def ratio(self) -> float:
+        """The fitted resistance over the commissioned one, within the bounds."""
+        lo, hi = self.cfg.bounds
+        return min(max(self._sum_ui / self._sum_ii / self.commissioned_ohm, lo), hi)
 
     def reset(self) -> None:
         self._k = 0
 
     def update(self, angle_deg: float, current_a: float, voltage_v: float) -> bool:
-        """Take one sample (the voltage applied up to it); True when the ratio changed."""
+        """Take one sample (the voltage applied up to it); True when a window was fitted."""
         n = self.cfg.window
         j = self._k % n
         self._angle[j], self._current[j], self._voltage[j] = angle_deg, current_a, voltage_v
         self._k += 1
-        if self._k % n or self._k < n:
+        if self._k % n or self._k < n or not self._still():
             return False
-        c = self.cfg
-        i = self._current
-        half = n // 2
-        # a window is complete (and in time order) when _k is a multiple of n
-        drift_deg = abs(float(np.mean(self._angle[half:]) - np.mean(self._angle[:half])))
-        drift_a = abs(float(np.mean(i[half:]) - np.mean(i[:half])))
-        if drift_deg > c.still_deg or drift_a > c.still_current_a:
+        mean_i = float(np.mean(self._current))
+        if abs(mean_i) < self.cfg.min_current_a:
             return False
-        mean_i = float(np.mean(i))
-        if abs(mean_i) < c.min_current_a:
-            return False
-        r = float(np.mean(self._voltage)) / mean_i
-        lo, hi = c.bounds
-        ratio = min(max(r / self.commissioned_ohm, lo), hi)
-        self.ratio += self._gain * (ratio - self.ratio)
+        mean_u = float(np.mean(self._voltage))
+        self._sum_ii = self._forget * self._sum_ii + mean_i * mean_i
+        self._sum_ui = self._forget * self._sum_ui + mean_u * mean_i
+        self.windows += 1
         return True
+
+    def _still(self) -> bool:
+        """The window (complete and in time order) shows a plate and armature at rest."""
+        c, half = self.cfg, self.cfg.window // 2
+        drift_deg = abs(float(np.mean(self._angle[half:]) - np.mean(self._angle[:half])))
+        drift_a = abs(float(np.mean(self._current[half:]) - np.mean(self._current[:half])))
+        return drift_deg <= c.still_deg and drift_a <= c.still_current_a
+
+    def take(self) -> float | None:
+        """The ratio for the law's next step when it moved by ``apply_step`` since the
+        last one taken (then it becomes :attr:`applied`), else None."""
+        ratio = self.ratio
+        if self.windows < self.cfg.min_windows:
+            return None
+        if abs(ratio / self.applied - 1.0) < self.cfg.apply_step:
+            return None
+        self.applied = ratio
+        return ratio

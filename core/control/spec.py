@@ -27,7 +27,7 @@ import scipy.linalg
 
 from core.control.inverse import InverseModel
 from core.control.law import ControlLaw, DeadZone, LawConfig
-from core.design.lqg import LqgDesign, design_lqg
+from core.design.lqg import LqgDesign, LqgGains, design_lqg, lqg_gains
 from core.design.model import DiscreteModel, make_model
 
 DEG = math.pi / 180.0
@@ -36,6 +36,12 @@ PRESETS = ("thesis", "tuned", "tuned-current")
 LINEARISATION_OFFSET_DEG = 2.5
 #: the motor command's saturation when a set names none (SPEC §1) [V]
 DEFAULT_SATURATION_V = 12.0
+#: the armature resistance ratios (to the commissioned R) a tracking law has designs
+#: for: copper from −40 to 120 °C is 0.77…1.39 of its value at 20 °C, and a set may be
+#: commissioned anywhere in that range
+SCHEDULE_RATIO_RANGE = (0.6, 1.8)
+#: neighbouring scheduled designs differ by this factor in R
+SCHEDULE_RATIO_STEP = 1.08
 #: a central difference of this width [deg] gives the static map's local slope
 SLOPE_DELTA_DEG = 1e-3
 
@@ -185,6 +191,39 @@ def tuned_designs(
         for side in ("above", "below")
     ]
     return out[0], out[1]
+
+
+def schedule_ratios(
+    lowest: float = SCHEDULE_RATIO_RANGE[0],
+    highest: float = SCHEDULE_RATIO_RANGE[1],
+    step: float = SCHEDULE_RATIO_STEP,
+) -> tuple[float, ...]:
+    """Resistance ratios a geometric ``step`` apart from ``lowest`` to ``highest``, 1.0
+    among them (the commissioned design)."""
+    down = math.floor(math.log(lowest) / math.log(step))
+    up = math.ceil(math.log(highest) / math.log(step))
+    return tuple(step**k for k in range(down, up + 1))
+
+
+def resistance_schedule(
+    inverse: InverseModel,
+    weights: Mapping[str, Mapping[str, float]],
+    offset_deg: float = LINEARISATION_OFFSET_DEG,
+    ratios: tuple[float, ...] | None = None,
+) -> tuple[tuple[float, LqgGains, LqgGains], ...]:
+    """The tuned designs re-done on the physical model at each armature resistance
+    ratio (what temperature changes), for a law that tracks the resistance."""
+    from core.control.factory import tuned_weights
+
+    out = []
+    for ratio in ratios or schedule_ratios():
+        at_ratio = inverse.at_resistance_ratio(ratio)
+        above, below = (
+            lqg_gains(linearize(at_ratio, side, offset_deg, 1e-3), tuned_weights(weights[side]))
+            for side in ("above", "below")
+        )
+        out.append((ratio, above, below))
+    return tuple(out)
 
 
 # ---------------------------------------------------------------- the law
@@ -344,9 +383,9 @@ def law_from_content(content: Mapping[str, Any]) -> ControlLaw:
     if stored is not None:
         weights = {side: {**weights[side], **stored.get(side, {})} for side in weights}
     inverse = physical_model_from_content(content)
-    offset = float(design.get("linearisation_offset_deg", LINEARISATION_OFFSET_DEG))
+    linearised_at = float(design.get("linearisation_offset_deg", LINEARISATION_OFFSET_DEG))
     try:
-        designs = tuned_designs(inverse, weights, offset)
+        designs = tuned_designs(inverse, weights, linearised_at)
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise LawContentError("content.physical_model", f"cannot design: {exc}") from None
     _check_gains(controller, designs)
@@ -365,7 +404,12 @@ def law_from_content(content: Mapping[str, Any]) -> ControlLaw:
     guard = _section(content, "dead_zone").get("guard_band_deg")
     if isinstance(guard, int | float) and not isinstance(guard, bool) and guard > 0:
         config = replace(config, guard_band_deg=float(guard))
+    schedule = (
+        resistance_schedule(inverse, weights, linearised_at) if config.track_resistance else ()
+    )
     try:
-        return ControlLaw(designs[0], designs[1], dead_zone, config, inverse=inverse)
+        return ControlLaw(
+            designs[0], designs[1], dead_zone, config, inverse=inverse, resistance_schedule=schedule
+        )
     except ValueError as exc:
-        raise LawContentError("content.controller", str(exc)) from None
+        raise LawContentError("content.controller", str(exc)) from exc

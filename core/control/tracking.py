@@ -14,13 +14,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from core.control.feedforward import spring_voltage
 from core.control.inverse import M_BAND, M_DECAY, M_FL, M_FU, M_R, InverseModel
 from core.control.plan import plan_matrices, trajectory_bandwidth
 from core.control.resistance import ResistanceTracker
 from core.control.trajectory_config import STATE_DTYPE, TrajectoryConfig, new_state
 
 if TYPE_CHECKING:
-    from core.control.law import LawConfig
+    from core.control.law import DeadZone, LawConfig
 
 
 class TrajectoryTracking:
@@ -91,16 +92,29 @@ class TrajectoryTracking:
         s["k"] = 0
         self.windows[0, :] = 0.0
 
-    def follow_resistance(self, angle_deg: float, current_a: float | None) -> float | None:
-        """The tracked resistance ratio when it has just changed (the model's voltages
-        are then rescaled), else None."""
-        if self.resistance is None or current_a is None:
-            return None
-        if not self.resistance.update(angle_deg, current_a, self.last_v):
-            return None
-        ratio = self.resistance.ratio
-        self.rescale(ratio)
-        return ratio
+    def follow_resistance(self, angle_deg: float, current_a: float | None) -> None:
+        """Give the resistance fit this sample (the voltage applied up to it)."""
+        if self.resistance is not None and current_a is not None:
+            self.resistance.update(angle_deg, current_a, self.last_v)
+
+    def take_resistance(self) -> float | None:
+        """At a new step: the tracked ratio when it moved since the last one taken, else
+        None (the caller rescales the model with :meth:`rescale`)."""
+        return None if self.resistance is None else self.resistance.take()
+
+    def static_voltage(self, angle_deg: float, dead_zone: DeadZone) -> float:
+        """The model's holding voltage at an angle (edge plus spring rise) [V]."""
+        v, _, _ = spring_voltage(
+            angle_deg - dead_zone.dzpos_deg,
+            dead_zone.b_u_v,
+            dead_zone.b_l_v,
+            self.mp,
+            self.ua,
+            self.uv,
+            self.la,
+            self.lv,
+        )
+        return float(v)
 
     def rescale(self, ratio: float) -> None:
         """Every voltage of the model in motor volts at the commissioned R, at R now: the
@@ -116,7 +130,7 @@ class TrajectoryTracking:
 
     @property
     def resistance_ratio(self) -> float:
-        return self.resistance.ratio if self.resistance is not None else 1.0
+        return self.resistance.applied if self.resistance is not None else 1.0
 
     @property
     def holding(self) -> bool:

@@ -274,6 +274,27 @@ def lqg_controller(model: DiscreteModel, L: ArrayLike, K: ArrayLike) -> Controll
 
 
 @dataclass(frozen=True, eq=False)
+class LqgGains:
+    """A region's LQG gains without the loop analysis: what a running law needs (see
+    :class:`LqgDesign` for the fields)."""
+
+    model: DiscreteModel
+    weights: LqgWeights
+    L: FloatArray
+    K: FloatArray
+
+
+def lqg_gains(model: DiscreteModel, weights: LqgWeights) -> LqgGains:
+    """The state-feedback and observer gains of :func:`design_lqg`, without its
+    frequency responses and margins (a law's scheduled designs need none)."""
+    gain, _ = lqr_gain(model, weights.controller)
+    k, _, _ = kalman_predictor_gain(model, weights.observer)
+    for arr in (gain, k):
+        arr.setflags(write=False)
+    return LqgGains(model=model, weights=weights, L=gain, K=k)
+
+
+@dataclass(frozen=True, eq=False)
 class LqgDesign:
     """One region's LQG design and its loop analysis.
 

@@ -88,7 +88,9 @@ def test_a_set_rebuilt_on_another_station_drives_the_same_commands() -> None:
     original = law_from_content(content)
     rebuilt = law_from_content(json.loads(json.dumps(content)))
     driver = SimulatedThrottle("nominal", seed=9)
-    record = run_battery(driver, original)  # the recorded input: angles and currents
+    # the recorded input: angles and currents (a third law, since a law keeps what it
+    # learnt of the unit, such as the armature's resistance, across a reset)
+    record = run_battery(driver, law_from_content(content))
     angles = np.concatenate([s.angle_deg for s in record.steps])
     rebuilt.reset(float(angles[0]))
     original.reset(float(angles[0]))
@@ -143,3 +145,26 @@ def test_the_law_tracks_the_armature_resistance_a_temperature_changes() -> None:
     driver = SimulatedThrottle("nominal", seed=4, temperature_c=120.0)
     run_battery(driver, law, steps=(("above", 20.0, 30.0), ("below", 10.0, 8.0)))
     assert law.resistance_ratio == pytest.approx(1.0 + 0.0039 * 100.0, rel=0.02)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("temperature_c", [-40.0, 120.0])
+def test_a_set_commissioned_at_20_c_meets_the_battery_at_the_ends_of_the_range(
+    temperature_c: float,
+) -> None:
+    """The set carries no temperature: the law follows the armature's resistance from
+    the measured current and runs the design scheduled for it. Without the tracking the
+    same set loses steps near the dead-zone at either end of the range."""
+    content = commissioned_content()
+    content["controller"].pop("gains", None)
+    scores = {}
+    for track in (True, False):
+        content["controller"]["settings"]["track_resistance"] = track
+        law = law_from_content(content)
+        driver = SimulatedThrottle("nominal", seed=4, temperature_c=temperature_c)
+        scores[track] = run_battery(driver, law).passed
+        if track:
+            true_ratio = driver.unit.resistance_at(temperature_c) / driver.unit.resistance_at(20.0)
+            assert law.resistance_ratio == pytest.approx(true_ratio, rel=0.02)
+    assert scores[True] == 16
+    assert scores[False] < scores[True]
