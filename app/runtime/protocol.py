@@ -181,7 +181,8 @@ class RuntimeConfig:
         voltage and reference limits)
     limp_home_self_test : run the limp-home self-test before the worker reports ready
         (None: in realtime pacing only, so lockstep traces stay bit-exact)
-    limp_home_deg : the unit's configured limp-home (None: the driver's ``unit``)
+    limp_home_deg : the unit's measured limp-home (None: the data sheet's, with its
+        manufacturing tolerance as the band)
     limp_home_band_deg : half-width of the self-test's band [deg]
     limp_home_timeout_s : the plate must be home within this time [s]
     """

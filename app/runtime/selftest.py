@@ -15,26 +15,30 @@ from app.runtime.protocol import RuntimeConfig
 from core.safety import LimpHomeResult, LimpHomeTest, LimpHomeTestConfig, SelfTestState
 from hardware.base import ThrottleDriver
 
+#: without a measured limp-home the plate must come home within the data sheet's
+#: manufacturing tolerance of its nominal position (SPEC §4: θ0 ±1.5°) plus the band
+DATASHEET_LIMP_HOME_BAND_DEG = 2.0
 
-def configured_limp_home_deg(config: RuntimeConfig, driver: ThrottleDriver) -> float:
-    """The limp-home to test against: the config's, else the driver's unit's, else nominal."""
+
+def limp_home_target(config: RuntimeConfig) -> tuple[float, float]:
+    """(limp-home, band) the self-test checks against: the unit's measured limp-home (its
+    approved set's) with the configured band, else the data sheet's nominal position
+    with its manufacturing tolerance. The driver's own record of the unit is never read:
+    on a real bench there is none, and on the simulator it is the truth."""
     if config.limp_home_deg is not None:
-        return float(config.limp_home_deg)
-    unit = getattr(driver, "unit", None)
-    value = getattr(unit, "limp_home_deg", None)
-    if value is not None:
-        return float(value)
-    from core.plant import resolve_unit
+        return float(config.limp_home_deg), config.limp_home_band_deg
+    from core.calibration import DATASHEET
 
-    return float(resolve_unit("nominal").limp_home_deg)
+    return DATASHEET.limp_home_deg, max(config.limp_home_band_deg, DATASHEET_LIMP_HOME_BAND_DEG)
 
 
 def run_limp_home_self_test(config: RuntimeConfig, driver: ThrottleDriver) -> LimpHomeResult:
     """Motor off, then read (and step) until the plate is home or the time is up."""
+    limp_home_deg, band_deg = limp_home_target(config)
     test = LimpHomeTest(
         LimpHomeTestConfig(
-            limp_home_deg=configured_limp_home_deg(config, driver),
-            band_deg=config.limp_home_band_deg,
+            limp_home_deg=limp_home_deg,
+            band_deg=band_deg,
             timeout_s=config.limp_home_timeout_s,
             period_s=config.period_s,
         ),

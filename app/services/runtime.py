@@ -29,7 +29,7 @@ from app.runtime import (
 )
 from app.services.activation import warm_laws
 from app.services.metrics import Gauge
-from app.store import Conflict, Store, StoreError, units
+from app.store import Conflict, Store, StoreError, paramsets, units
 from app.store.models import Unit
 
 log = logging.getLogger(__name__)
@@ -117,8 +117,9 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def runtime_config(unit: Unit, pacing: str) -> RuntimeConfig:
-    """The worker configuration for a registered unit."""
+def runtime_config(unit: Unit, pacing: str, limp_home_deg: float | None = None) -> RuntimeConfig:
+    """The worker configuration for a registered unit (``limp_home_deg``: what its approved
+    set measured, for the start-up self-test; None: the data sheet's)."""
     settings = dict(unit.connection_settings)
     if unit.connection_kind in ("simulated", "simulated-can"):
         address = settings.pop("address", "nominal")
@@ -132,7 +133,17 @@ def runtime_config(unit: Unit, pacing: str) -> RuntimeConfig:
         # lockstep pacing has no deadlines to miss while a law loads its kernels
         warm_laws=warm_laws() if pacing == "realtime" else (),
         pacing=pacing,  # type: ignore[arg-type]
+        limp_home_deg=limp_home_deg,
     )
+
+
+def measured_limp_home_deg(session: Any, unit_id: int) -> float | None:
+    """The limp-home the unit's approved set measured, if it has one."""
+    approved = paramsets.approved_set(session, unit_id)
+    value = (approved.content.get("dead_zone") or {}).get("limp_home_deg") if approved else None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        return None
+    return float(value)
 
 
 class RuntimeManager:
@@ -176,7 +187,8 @@ class RuntimeManager:
     def connect(self, unit_id: int) -> UnitStatus:
         """Start (or restart a crashed) worker for the unit; 409 if it already runs."""
         with self.store.session() as session:
-            config = runtime_config(units.get_unit(session, unit_id), self.pacing)
+            unit = units.get_unit(session, unit_id)
+            config = runtime_config(unit, self.pacing, measured_limp_home_deg(session, unit_id))
         with self._lock:
             existing = self._runtimes.get(unit_id)
             if unit_id in self._starting or (existing is not None and existing.is_alive()):

@@ -80,3 +80,30 @@ def test_a_wrong_configured_limp_home_refuses_the_unit() -> None:
             rt.start()
     finally:
         rt.close()
+
+
+def test_without_a_measured_limp_home_the_self_test_uses_the_data_sheet_not_the_simulator() -> None:
+    """spread:0:12 rests at 18.74 deg. With no measured limp-home configured the test
+    checks the data sheet's 17.5 deg within its manufacturing tolerance; the simulator's
+    record of the unit is the truth, and the runtime never reads it."""
+    cfg = RuntimeConfig(
+        driver=DriverSpec("simulated", {"unit": "spread:0:12", "seed": 3}),
+        pacing="lockstep",
+        law=lockstep_config().law,
+        limp_home_self_test=True,
+    )
+    with UnitRuntime(cfg) as rt:
+        reason = rt.ready_info["self_test"]["reason"]
+    assert "within ±2 deg of limp-home 17.50 deg" in reason, reason
+
+
+def test_a_measured_limp_home_is_checked_with_the_tight_band() -> None:
+    cfg = RuntimeConfig(
+        driver=DriverSpec("simulated", {"unit": "spread:0:12", "seed": 3}),
+        pacing="lockstep",
+        law=lockstep_config().law,
+        limp_home_self_test=True,
+        limp_home_deg=18.7,
+    )
+    with UnitRuntime(cfg) as rt:
+        assert "within ±1 deg of limp-home 18.70 deg" in rt.ready_info["self_test"]["reason"]
