@@ -31,9 +31,10 @@ class ResistanceTracking:
     memory_windows: float = 60.0
     #: the commissioned R counts as this many windows at ``min_current_a`` before any data
     prior_windows: float = 2.0
-    #: the law takes a new ratio (at its next step) when it moved this much [fraction],
+    #: the law takes a new ratio (at its next step) when it moved this much [fraction]
+    #: (copper: 3 % is about 8 K; a smaller change is within what the fit can tell),
     #: and not before this many windows were fitted
-    apply_step: float = 0.01
+    apply_step: float = 0.03
     min_windows: int = 8
     #: the estimate stays within these factors of the commissioned R (−40…120 °C and more)
     bounds: tuple[float, float] = (0.6, 1.8)

@@ -13,4 +13,3 @@ class JammedSimulatedThrottle(SimulatedThrottle):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.jam()
-
