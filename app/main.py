@@ -95,13 +95,12 @@ def _start_view(ctx: AppContext) -> Any:
     from app.viz import start_view
 
     def describe(unit_id: int) -> tuple[str, float | None]:
-        unit = unit_services.get(ctx, unit_id)
-        address = unit.connection_settings.get("address")
-        if unit.connection_kind.startswith("simulated") and isinstance(address, str):
-            from core.plant import resolve_unit
+        """The unit's serial and the limp-home its approved set measured (if any)."""
+        from app.services.runtime import measured_limp_home_deg
 
-            return unit.serial, resolve_unit(address).limp_home_deg
-        return unit.serial, None
+        unit = unit_services.get(ctx, unit_id)
+        with ctx.store.session() as session:
+            return unit.serial, measured_limp_home_deg(session, unit_id)
 
     s = ctx.settings
     return start_view(s.host, s.viser_port, ctx.live, describe, enabled=s.viser_enabled)

@@ -53,6 +53,7 @@ def main() -> None:
     ap.add_argument(
         "--no-recover-position", dest="recover", action="store_false", help="as in adapt"
     )
+    ap.add_argument("--physics", default="datasheet", choices=("datasheet", "truth"))
     args = ap.parse_args()
     t0 = time.perf_counter()
     times: list[float] = []
@@ -69,6 +70,7 @@ def main() -> None:
             temperature_c=args.temperature_c,
             dzpos_from_rest=from_rest,
             recover_position=args.recover,
+            physics=args.physics,
         )
         if run.converged_s is None:
             f = run.final

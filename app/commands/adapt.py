@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from app.experiments.adaptation import run_adaptation
+from app.experiments.adaptation import ADAPTATION_PHYSICS, run_adaptation
 from core.control import DeadZone
 from core.control.factory import CONTROLLERS
 from core.estimation import ESTIMATORS, LAWS
@@ -27,7 +27,7 @@ def register(subparsers: Any) -> None:
     """Add the ``adapt`` sub-command."""
     p = subparsers.add_parser(
         "adapt",
-        help="online dead-zone adaptation (Kalman, RLS, Lyapunov) against the unit's truth",
+        help="online dead-zone adaptation (Kalman, RLS, Lyapunov), scored against the truth",
         description=(
             "Run the closed loop on a simulated unit with a 1 Hz square-wave reference "
             "through the dead-zone and an adaptation law in the control law's hook; print "
@@ -55,6 +55,13 @@ def register(subparsers: Any) -> None:
     p.add_argument("--controller", default="tuned", help=f"one of {', '.join(CONTROLLERS)}")
     p.add_argument("--temperature-c", type=float, default=20.0, help="unit temperature [°C]")
     p.add_argument("--seed", type=int, default=1, help="seed of the sensor noise")
+    p.add_argument(
+        "--physics",
+        default="datasheet",
+        help="what the law and the estimator are built on: datasheet (the unit type's, "
+        "as on a real bench) or truth (the simulated unit's own record at its true "
+        "temperature: a labelled comparison)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
 
@@ -64,6 +71,10 @@ def _check(args: argparse.Namespace) -> UnitParams:
         raise ValueError(f"--estimator: {args.estimator!r} is not one of {', '.join(ESTIMATORS)}")
     if args.kalman_law not in LAWS:
         raise ValueError(f"--kalman-law: {args.kalman_law!r} is not one of {', '.join(LAWS)}")
+    if args.physics not in ADAPTATION_PHYSICS:
+        raise ValueError(
+            f"--physics: {args.physics!r} is not one of {', '.join(ADAPTATION_PHYSICS)}"
+        )
     if args.controller not in CONTROLLERS:
         raise ValueError(
             f"--controller: {args.controller!r} is not one of {', '.join(CONTROLLERS)}"
@@ -102,13 +113,25 @@ def run(args: argparse.Namespace) -> int:
         kalman_law=args.kalman_law,
         dzpos_from_rest=from_rest,
         recover_position=args.recover_position,
+        physics=args.physics,
     )
-    data = {"unit": unit.serial, "dzpos_start": "rest" if from_rest else "given", **res.to_dict()}
+    data = {
+        "unit": unit.serial,
+        "dzpos_start": "rest" if from_rest else "given",
+        "physics": args.physics,
+        **res.to_dict(),
+    }
     if args.json:
         print(json.dumps(data, indent=2))
         return 0
     f, t, e = res.final, res.truth, res.errors_pct
+    built_on = (
+        "the unit type's data sheet"
+        if args.physics == "datasheet"
+        else "TRUTH (labelled comparison: the simulator's own record and temperature)"
+    )
     print(f"Adaptation on {unit.serial}: {args.estimator} with the {args.controller} controller")
+    print(f"law and estimator built on {built_on}; errors against the simulator's truth")
     print(f"b_u {f.b_u_v:.4f} V (true {t.b_u_v:.4f}, {e['b_u_v']:+.2f} %)")
     print(f"b_l {f.b_l_v:.4f} V (true {t.b_l_v:.4f}, {e['b_l_v']:+.2f} %)")
     print(f"dzpos {f.dzpos_deg:.3f} deg (true {t.dzpos_deg:.3f}, {res.dzpos_error_deg:+.3f})")

@@ -107,6 +107,41 @@ class AdaptationRun:
         }
 
 
+#: what the adaptation's law and estimator are built on: the type's data sheet, or the
+#: simulated unit's own record (a labelled comparison)
+ADAPTATION_PHYSICS = ("datasheet", "truth")
+
+
+def measure_resistance_ohm(driver: LockstepDriver) -> float | None:
+    """The armature resistance from holds inside the dead-zone (motor off first, for the
+    current sense's zero); None when the unit shows no current to measure it by."""
+    from app.experiments.lockstep import Bench
+    from app.experiments.measure import MeasurePlan, electrical, rest
+    from core.calibration import DATASHEET
+    from core.identification.physical import PhysicalFitError
+
+    bench = Bench(driver)
+    plan = MeasurePlan()
+    try:
+        zero = rest(bench, plan)
+        fit, _, _ = electrical(bench, plan, DATASHEET, zero)
+    except (PhysicalFitError, ValueError, ArithmeticError):
+        return None
+    return (
+        fit.resistance_ohm if np.isfinite(fit.resistance_ohm) and fit.resistance_ohm > 0 else None
+    )
+
+
+def resistance_temperature_c(sheet: UnitParams, resistance_ohm: float | None) -> float:
+    """The temperature at which the data sheet's armature has the measured resistance:
+    how a law built on the data sheet takes what was measured (its reference
+    temperature when nothing was)."""
+    if resistance_ohm is None:
+        return sheet.reference_temperature_c
+    rise = (resistance_ohm / sheet.resistance_ohm - 1.0) / sheet.resistance_tempco_per_k
+    return float(np.clip(sheet.reference_temperature_c + rise, -40.0, 120.0))
+
+
 def true_dead_zone(unit: UnitParams, temperature_c: float) -> DeadZone:
     """The unit's edges at a temperature (∝ R) and its limp-home position."""
     f = unit.resistance_at(temperature_c) / unit.resistance_ohm
@@ -210,22 +245,36 @@ def run_adaptation(
     history_every_s: float = 0.1,
     dzpos_from_rest: bool = False,
     recover_position: bool = False,
+    physics: str = "datasheet",
 ) -> AdaptationRun:
     """Run the closed loop with adaptation in lockstep on a simulated unit.
+
+    The law and the estimator's models come from the unit type's data sheet at its
+    reference temperature (what the bench knows of a unit before it is commissioned);
+    ``physics="truth"`` builds them on the simulated unit's own record at its true
+    temperature instead, a labelled comparison. The truth always scores the estimates.
 
     With ``dzpos_from_rest`` the starting position estimate is the measured rest angle
     (:func:`measure_rest_position`, before the loop starts) instead of
     ``initial.dzpos_deg``; the rest measurement's time is not counted in the run.
     """
+    from core.plant.datasheet import type_datasheet
     from hardware.simulated import SimulatedThrottle
 
+    if physics not in ADAPTATION_PHYSICS:
+        raise ValueError(f"physics={physics!r}: use one of {', '.join(ADAPTATION_PHYSICS)}")
     driver = SimulatedThrottle(unit, seed=seed, temperature_c=temperature_c)
     if dzpos_from_rest:
         initial = DeadZone(initial.b_u_v, initial.b_l_v, measure_rest_position(driver))
+    if physics == "truth":
+        known, known_c = unit, temperature_c
+    else:
+        known = type_datasheet()
+        known_c = resistance_temperature_c(known, measure_resistance_ohm(driver))
     est = make_estimator(
-        estimator, initial, unit, temperature_c, kalman_law, recover_position=recover_position
+        estimator, initial, known, known_c, kalman_law, recover_position=recover_position
     )
-    law = make_law(controller, unit, initial, temperature_c=temperature_c)
+    law = make_law(controller, known, initial, temperature_c=known_c)
     truth = true_dead_zone(unit, temperature_c)
     n = round(duration_s * 1000)
     every = max(1, round(history_every_s * 1000))

@@ -79,21 +79,31 @@ def _settled_s(history: list[dict[str, float]]) -> float | None:
 
 
 def run_adaptation_job(job: JobContext, inputs: AdaptationInputs) -> JobOutcome:
-    from app.experiments.adaptation import adapt, make_estimator, square_wave, true_dead_zone
+    from app.experiments.adaptation import (
+        adapt,
+        make_estimator,
+        measure_resistance_ohm,
+        resistance_temperature_c,
+        square_wave,
+        true_dead_zone,
+    )
     from core.control import DeadZone
     from core.control.factory import make_law
     from core.plant.datasheet import type_datasheet
     from hardware.simulated import SimulatedThrottle
 
     unit = job.unit
-    temperature_c = unit.temperature_c
+    temperature_c = unit.temperature_c  # the simulator's setting, not the law's
     sheet = type_datasheet()
     initial = DeadZone(inputs.initial_b_u_v, inputs.initial_b_l_v, inputs.initial_dzpos_deg)
-    est = make_estimator(inputs.estimator, initial, sheet, temperature_c)
-    law = make_law(inputs.controller, sheet, initial, temperature_c=temperature_c)
     seed = unit.seed if inputs.seed is None else inputs.seed
     sim = SimulatedThrottle(unit.address, seed=seed, temperature_c=temperature_c)
     sim.enable()
+    # the law and the estimator know the type's data sheet, at the armature resistance
+    # measured on the unit first
+    known_c = resistance_temperature_c(sheet, measure_resistance_ohm(sim))
+    est = make_estimator(inputs.estimator, initial, sheet, known_c)
+    law = make_law(inputs.controller, sheet, initial, temperature_c=known_c)
     n = round(inputs.duration_s * 1000)
     driver = JobDriver(sim, job, expected_samples=n)
     job.progress(0.0, force=True)

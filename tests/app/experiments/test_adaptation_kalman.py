@@ -56,8 +56,9 @@ def test_started_on_the_truth_a_spread_unit_stays_there(temperature_c):
     truth = run_adaptation(unit, "kalman", POOR, duration_s=0.1).truth  # just the truth
     factor = unit.resistance_at(temperature_c) / unit.resistance_ohm
     start = DeadZone(truth.b_u_v * factor, truth.b_l_v * factor, truth.dzpos_deg)
+    # the estimator's own behaviour on the unit's true models: a labelled comparison
     run = run_adaptation(unit, "kalman", start, duration_s=10.0, temperature_c=temperature_c,
-                         seed=5)  # fmt: skip
+                         seed=5, physics="truth")  # fmt: skip
     _within(run)
 
 
@@ -76,3 +77,20 @@ def test_a_rest_near_the_dead_zone_does_not_pull_the_position_estimate(index, co
     run = run_adaptation(unit, "kalman", truth, duration_s=10.0, controller=controller,
                          temperature_c=temp, seed=seed)  # fmt: skip
     assert abs(run.final.dzpos_deg - truth.dzpos_deg) < 0.25
+
+
+@pytest.mark.parametrize("temperature_c", [-40.0, 120.0])
+def test_the_data_sheet_law_takes_the_resistance_measured_on_the_unit(temperature_c):
+    """The adaptation's law knows the type's data sheet, not the unit's temperature: the
+    armature's resistance measured in the dead-zone puts the sheet at the temperature
+    where its copper has that resistance."""
+    from app.experiments.adaptation import measure_resistance_ohm, resistance_temperature_c
+    from core.plant.datasheet import type_datasheet
+    from hardware.simulated import SimulatedThrottle
+
+    driver = SimulatedThrottle("nominal", seed=6, temperature_c=temperature_c)
+    driver.enable()
+    r = measure_resistance_ohm(driver)
+    assert r == pytest.approx(driver.unit.resistance_at(temperature_c), rel=0.02)
+    assert resistance_temperature_c(type_datasheet(), r) == pytest.approx(temperature_c, abs=6.0)
+    assert resistance_temperature_c(type_datasheet(), None) == 20.0

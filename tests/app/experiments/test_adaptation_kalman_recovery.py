@@ -24,8 +24,9 @@ def test_without_recovery_the_kernel_is_bit_for_bit_as_before():
     h = hashlib.sha256()
     for unit, temp in ((nominal_unit(), 20.0), (draw_unit(0, 1), 120.0)):
         run = run_adaptation(
-            unit, "kalman", POOR_START, duration_s=3.0, temperature_c=temp, history_every_s=0.01
-        )
+            unit, "kalman", POOR_START, duration_s=3.0, temperature_c=temp, history_every_s=0.01,
+            physics="truth",  # the pin was taken on the unit's own models
+        )  # fmt: skip
         h.update(_history(run).tobytes())
     assert h.hexdigest() == PINNED_OFF
 

@@ -21,7 +21,8 @@ STEPS = select_steps(("through",))
 @pytest.fixture(scope="module")
 def runs():
     unit = nominal_unit()
-    run = run_adaptation(unit, "kalman", duration_s=10.0, controller="tuned")
+    # the adaptation and both laws on the unit's own physics: the estimates alone differ
+    run = run_adaptation(unit, "kalman", duration_s=10.0, controller="tuned", physics="truth")
     adapted = run_battery(SimulatedThrottle(unit, seed=3), run.law, steps=STEPS)
     frozen_law = make_law("tuned", unit, run.final)
     frozen = run_battery(SimulatedThrottle(unit, seed=3), frozen_law, steps=STEPS)
