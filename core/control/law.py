@@ -328,12 +328,13 @@ class ControlLaw:
         self._kk, self._ll, self._nx, self._nu = mats.kk, mats.ll, mats.nx, mats.nu
         self._kkc, self._phic = mats.kkc, mats.phic
         #: the region matrices at each scheduled resistance ratio (see ``resistance_schedule``)
-        #: and the one running (None: the law's own design)
-        self._schedule_index: int | None = None
+        #: and the one running (the law's own design is the schedule's ratio 1)
         self._scheduled = tuple(
             (ratio, mats.copy() if ratio == 1.0 else self._scheduled_matrices(ratio, a, b))
             for ratio, a, b in self.resistance_schedule
         )
+        ratios = [ratio for ratio, _ in self._scheduled]
+        self._schedule_index: int | None = ratios.index(1.0) if 1.0 in ratios else None
         self._xh = np.zeros((4, m))
         self._xi = np.zeros(2)
         self._st = np.zeros(K.N_STATE)
