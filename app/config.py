@@ -15,6 +15,7 @@ from typing import Literal
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from app.runtime.protocol import UNITS_PER_CORE
 from app.security import DEFAULT_JWT_TTL_S
 
 REPO_FRONTEND_DIST = Path(__file__).resolve().parents[1] / "frontend" / "dist"
@@ -38,6 +39,9 @@ class Settings(BaseSettings):
     login_window_s: float = Field(default=60.0, gt=0)
     frontend_dir: Path = REPO_FRONTEND_DIST
     runtime_pacing: Literal["realtime", "lockstep"] = "realtime"
+    #: realtime units one worker group (one SCHED_FIFO process on one CPU) ticks; checked
+    #: against the measured tick cost by ``bench/loop_jitter.py --units``
+    runtime_units_per_core: int = Field(default=UNITS_PER_CORE, ge=1, le=64)
     connect_sim_units: bool = False  # start the workers of the --sim-units at start-up
     viser_enabled: bool = True  # the viser 3D view of the throttle body (app.viz)
     viser_port: int = Field(default=8080, ge=0, le=65535)  # 0: any free port

@@ -1,13 +1,18 @@
-"""The real-time runtime: one worker process per unit with the 1 ms loop.
+"""The real-time runtime: the 1 ms loop of each unit, in worker processes.
+
+Realtime units run in worker groups (:mod:`app.runtime.group`: one SCHED_FIFO process
+per core ticking several units); lockstep units in a worker process each.
 
 App side: :class:`UnitRuntime` (start/stop/restart, commands, watchdog) and
 :class:`TelemetryReader` (ring buffer and health in shared memory). Worker side:
 :mod:`app.runtime.worker`, :mod:`app.runtime.pacing`, :mod:`app.runtime.loop`.
 """
 
+from app.runtime.group import GroupConfig, HostedProcess, WorkerGroup
 from app.runtime.layout import RECORD_DTYPE, TelemetrySegment
 from app.runtime.protocol import (
     COMMANDS,
+    UNITS_PER_CORE,
     ControlLaw,
     DriverSpec,
     ExperimentRecord,
@@ -32,13 +37,16 @@ from app.runtime.supervisor import (
 __all__ = [
     "COMMANDS",
     "RECORD_DTYPE",
+    "UNITS_PER_CORE",
     "ControlLaw",
     "CrashReport",
     "DriverSpec",
     "ExperimentHandle",
     "ExperimentRecord",
     "Granted",
+    "GroupConfig",
     "HealthSnapshot",
+    "HostedProcess",
     "LawSpec",
     "Mode",
     "RuntimeCommandError",
@@ -51,5 +59,6 @@ __all__ = [
     "Watchdog",
     "WatchdogTrip",
     "WorkerDiedError",
+    "WorkerGroup",
     "lateness_percentiles_s",
 ]

@@ -312,6 +312,10 @@ class UnitLoop:
         if new:
             self._latch_safety(new)
 
+    def fail(self, message: str) -> None:
+        """Latch an exception raised outside the tick body (motor off)."""
+        self._latch(RuntimeFault.EXCEPTION, message)
+
     def _latch(self, bit: RuntimeFault, message: str) -> None:
         self.driver.disable()
         new = bool(bit & ~self.faults)

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import contextlib
 import os
+import queue
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -97,7 +99,9 @@ class Runner:
             hist_mv[i] = 0
         self._hist = hist_mv
         self.inbox = inbox
-        self._probe: StallProbe | None = None
+        self._primed = False
+        #: the time the last :meth:`hosted_tick` spent polling commands [ns]
+        self.poll_ns = 0
         self.reply = reply
         self.config = loop.config
         self.stopping = False
@@ -106,6 +110,7 @@ class Runner:
         seg_hdr = loop.header
         self._hdr = seg_hdr
         self.period_ns = round(self.config.period_s * 1e9)
+        self.max_run = self.config.max_consecutive_overruns
         seg_hdr[L.H_PERIOD_NS] = self.period_ns
         for slot in (
             L.H_HEARTBEAT,
@@ -227,43 +232,186 @@ class Runner:
         """The realtime loop's start-up work, to run *before* taking SCHED_FIFO.
 
         A priming tick outside the schedule (first calls load numba-compiled code and
-        fill caches: tens of milliseconds) and the stall probe's files. Done at
-        SCHED_FIFO, it starved every other realtime worker on the same CPU for as long
-        (a 52 ms stall of a running unit each time another unit started).
+        fill caches: tens of milliseconds). Done at SCHED_FIFO, it starved every other
+        realtime loop on the same CPU for as long (a 52 ms stall of a running unit each
+        time another unit started). In a worker group it runs on the group's helper
+        thread before the unit joins.
         """
-        self._probe = StallProbe(
-            self._hdr, self._stalls_mv, round(self.config.stall_threshold_s * 1e9), None
-        )
         t0 = _perf_ns()
         self.poll_commands()
         self.loop.tick()
         self._tick_accounting(t0)
         self._hdr[L.H_COMPUTE_MAX_NS] = 0  # the priming tick's compile time is not a tick cost
+        self._primed = True
 
     def run_realtime(self) -> None:
-        """Absolute-deadline pacing until ``stop``."""
-        loop = self.loop
+        """Absolute-deadline pacing until ``stop`` (a group of this one unit)."""
+        if not self._primed:
+            self.prime()
+        group = GroupPacer(
+            self.period_ns,
+            round(self.config.spin_s * 1e9),
+            round(self.config.stall_threshold_s * 1e9),
+        )
+        group.members.append(self)
+        group.run()
+
+    # --- one unit's share of a group's tick ---------------------------------------------
+    def join_group(self) -> None:
+        """Ready this runner to be ticked by a :class:`GroupPacer` (its stall table
+        restarts; the group's probe writes a stall into every member's table)."""
+        self._hdr[L.H_STALLS] = 0
+        for i in range(len(self._stalls_mv)):
+            self._stalls_mv[i] = 0
+
+    def hosted_tick(self, now: int, late: int, missed: int) -> int:
+        """This unit's part of a group tick: its lateness and overruns, its commands, its
+        tick. ``late`` is this unit's own (wake-up plus the members ticked before it);
+        ``missed`` the periods the group's wake-up skipped. Returns commands handled."""
         hdr = self._hdr
         hist = self._hist
-        nbins_last = L.HIST_BINS - 1
+        hist[min(late // L.HIST_BIN_NS, L.HIST_BINS - 1)] += 1
+        hdr[L.H_LATE_LAST_NS] = late
+        if late > hdr[L.H_LATE_MAX_NS]:
+            hdr[L.H_LATE_MAX_NS] = late
+        loop = self.loop
+        if missed:
+            hdr[L.H_OVERRUNS] += missed
+            run = hdr[L.H_OVERRUN_RUN] + missed
+            hdr[L.H_OVERRUN_RUN] = run
+            if run > hdr[L.H_LONGEST_RUN]:
+                hdr[L.H_LONGEST_RUN] = run
+            if (
+                run > self.config.max_consecutive_overruns
+                and not loop.faults & RuntimeFault.OVERRUN
+            ):
+                loop.report_overruns(run)  # the supervisor confirms and latches
+        elif hdr[L.H_OVERRUN_RUN]:
+            hdr[L.H_OVERRUN_RUN] = 0
+        commands = self.poll_commands()
+        self.poll_ns = _perf_ns() - now
+        loop.tick()
+        self._tick_accounting(now)
+        return commands
+
+    def fail_hosted(self, exc: BaseException) -> None:
+        """An exception escaped this unit's part of a group tick: latch it on this unit
+        (motor off); if even that fails, the unit leaves the group (its driver is
+        disabled on the way out)."""
+        try:
+            self.loop.fail(f"{type(exc).__name__}: {exc}")
+        except Exception:
+            self.stopping = True
+
+
+class GroupPacer:
+    """Ticks a group of units' runners on one control thread, each once per period.
+
+    The members share one absolute deadline; each is ticked in turn after the wake-up,
+    so a member's lateness is the wake-up's plus the ticks of the members before it.
+    The group skips (never bursts) after a missed deadline and every member counts the
+    skipped slots as its overruns. A member whose runner is ``stopping`` leaves after
+    its tick (``on_leave`` tears it down elsewhere); members join between two ticks
+    through :meth:`join` from another thread. A fault in one member (its loop latches
+    it, or :meth:`Runner.fail_hosted` for anything that escapes) turns only that
+    member's motor off.
+
+    Parameters
+    ----------
+    period_ns, spin_ns, stall_threshold_ns : the pacing (see :class:`RuntimeConfig`)
+    hold_open : keep running without members (a worker group waiting for units);
+        otherwise :meth:`run` returns once the last member has left
+    on_leave : called on the control thread with a runner that left (must not block)
+    """
+
+    def __init__(
+        self,
+        period_ns: int,
+        spin_ns: int,
+        stall_threshold_ns: int,
+        *,
+        hold_open: bool = False,
+        on_leave: Callable[[Runner], None] | None = None,
+    ) -> None:
+        self.period_ns = period_ns
+        self.spin_ns = spin_ns
+        self.stall_threshold_ns = stall_threshold_ns
+        self.hold_open = hold_open
+        self.on_leave = on_leave
+        self.members: list[Runner] = []
+        self.closing = False
+        self._joining: queue.SimpleQueue[Runner] = queue.SimpleQueue()
+        self._wake = threading.Event()
+
+    def join(self, runner: Runner) -> None:
+        """Admit ``runner`` before the group's next tick (any thread)."""
+        runner.join_group()
+        self._joining.put(runner)
+        self._wake.set()
+
+    def close(self) -> None:
+        """Stop the group after its current tick (any thread)."""
+        self.closing = True
+        self._wake.set()
+
+    def _admit(self) -> bool:
+        changed = False
+        while True:
+            try:
+                runner = self._joining.get_nowait()
+            except queue.Empty:
+                return changed
+            self.members.append(runner)
+            changed = True
+
+    def _leave(self, leaving: list[Runner]) -> None:
+        self.members = [r for r in self.members if r not in leaving]
+        for runner in leaving:
+            with contextlib.suppress(Exception):
+                runner.loop.driver.disable()  # motor off before anything else
+            if self.on_leave is not None:
+                self.on_leave(runner)
+
+    def _idle(self) -> None:
+        """No members: wait (not spin) until one joins or the group closes."""
+        self._wake.wait(0.05)
+        self._wake.clear()
+
+    def run(self) -> None:
+        """Absolute-deadline pacing of the members until the group closes (or, without
+        ``hold_open``, empties)."""
         period = self.period_ns
-        spin = round(self.config.spin_s * 1e9)
-        max_run = self.config.max_consecutive_overruns
+        spin = self.spin_ns
         sleep = time.sleep
         perf = _perf_ns
-        if self._probe is None:
-            self.prime()
-        probe = self._probe
-        assert probe is not None
+        self._admit()
+        while not self.members and self.hold_open and not self.closing:
+            self._idle()
+            self._admit()
+        if not self.members:
+            return
+        first = self.members[0]
+        probe = StallProbe(first._hdr, first._stalls_mv, self.stall_threshold_ns, None)
+        probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
         affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set()
         probe.cpu = next(iter(affinity)) if len(affinity) == 1 else None
         stall_ns = probe.threshold_ns
         deadline = perf() + period
         # the previous iteration's phases, for the stall table
-        woke = polled = ticked = deadline - period
+        woke = done = deadline - period
+        poll_ns = tick_ns = 0
         commands = 0
         try:
-            while not self.stopping:
+            while not self.closing:
+                if self._admit():
+                    probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
+                members = self.members
+                if not members:
+                    if not self.hold_open:
+                        return
+                    self._idle()
+                    deadline = perf() + period
+                    continue
                 done = perf()
                 remaining = deadline - done
                 slept = done
@@ -275,44 +423,43 @@ class Runner:
                 while now < deadline:
                     now = perf()
                 late = now - deadline
-                hist[min(late // L.HIST_BIN_NS, nbins_last)] += 1
-                hdr[L.H_LATE_LAST_NS] = late
-                if late > hdr[L.H_LATE_MAX_NS]:
-                    hdr[L.H_LATE_MAX_NS] = late
                 if late > stall_ns:
                     probe.stall(
-                        loop.tick_index,
+                        members[0].loop.tick_index,
                         late,
                         now - woke,
                         (
                             slept - target if slept != done else 0,
                             now - max(slept, deadline) if late else 0,
-                            polled - woke,
-                            ticked - polled,
-                            done - ticked,
+                            poll_ns,
+                            tick_ns,
+                            max(0, done - woke - poll_ns - tick_ns),
                         ),
                         commands,
                     )
                 else:
                     probe.sample()
+                missed = 0
                 if late > period:
                     missed = late // period
-                    deadline += missed * period
-                    hdr[L.H_OVERRUNS] += missed
-                    run = hdr[L.H_OVERRUN_RUN] + missed
-                    hdr[L.H_OVERRUN_RUN] = run
-                    if run > hdr[L.H_LONGEST_RUN]:
-                        hdr[L.H_LONGEST_RUN] = run
-                    if run > max_run and not loop.faults & RuntimeFault.OVERRUN:
-                        loop.report_overruns(run)  # the supervisor confirms and latches
-                elif hdr[L.H_OVERRUN_RUN]:
-                    hdr[L.H_OVERRUN_RUN] = 0
                 woke = now
-                commands = self.poll_commands()
-                polled = perf()
-                loop.tick()
-                ticked = perf()
-                self._tick_accounting(now)
-                deadline += period
+                commands = 0
+                poll_ns = tick_ns = 0
+                leaving: list[Runner] | None = None
+                t = now
+                for runner in members:
+                    try:
+                        commands += runner.hosted_tick(t, t - deadline, missed)
+                        poll_ns += runner.poll_ns
+                    except BaseException as exc:
+                        runner.fail_hosted(exc)
+                    if runner.stopping:
+                        leaving = [runner] if leaving is None else [*leaving, runner]
+                    t = perf()
+                tick_ns = t - now - poll_ns
+                if leaving is not None:
+                    self._leave(leaving)
+                    probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
+                deadline += (missed + 1) * period
         finally:
             probe.close()

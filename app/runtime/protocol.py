@@ -41,6 +41,12 @@ COMMANDS = (
 #: so this bounds the time a command can take from the loop's period
 MAX_COMMAND_BYTES = 4 << 20
 
+#: the units one worker group ticks by default (``Settings.runtime_units_per_core``):
+#: a unit's share of a tick (simulator step, law, ring write, accounting) is a few
+#: microseconds, so 16 of them leave most of the 1 ms period to the sleep and the spin;
+#: ``bench/loop_jitter.py --units`` measures that share and checks this against it
+UNITS_PER_CORE = 16
+
 #: simulator methods the ``inject`` command may call (on the driver or its ``sim``)
 INJECTABLE = (
     "inject_sensor_fault",

@@ -162,6 +162,9 @@ class StallProbe:
         self._proc = 0
         self._stat = b""
         self._steal_ns = -1
+        #: the (header, stall table) pairs a stall is written to: this unit's, or every
+        #: member's of a worker group (their loops share the control thread)
+        self.targets: list[tuple[memoryview, memoryview]] = [(header_mv, table_mv)]
         hdr = header_mv
         hdr[L.H_STALLS] = 0
         for i in range(len(table_mv)):
@@ -217,10 +220,7 @@ class StallProbe:
         ivcsw = self._ru.ru_nivcsw - old_ru.ru_nivcsw
         cause = classify(late_ns, cpu_ns, wait_ns, steal_ns, others_ns, vcsw + ivcsw)
         phase = max(range(len(phases_ns)), key=phases_ns.__getitem__)
-        n = int(self._hdr[L.H_STALLS])
-        base = (n % L.STALL_SLOTS) * L.STALL_WORDS
-        row = (
-            tick,
+        rest = (
             time.time_ns(),
             late_ns,
             phase,
@@ -237,10 +237,14 @@ class StallProbe:
             steal_ns,
             others_ns,
         )
-        t = self._table
-        for i, value in enumerate(row):
-            t[base + i] = int(value)
-        self._hdr[L.H_STALLS] = n + 1
+        for hdr, table in self.targets:
+            # each unit's own tick index (group members joined at different times)
+            row = (tick if hdr is self._hdr else int(hdr[L.H_TICKS]), *rest)
+            n = int(hdr[L.H_STALLS])
+            base = (n % L.STALL_SLOTS) * L.STALL_WORDS
+            for i, value in enumerate(row):
+                table[base + i] = int(value)
+            hdr[L.H_STALLS] = n + 1
         return cause
 
     def close(self) -> None:

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from app.runtime import layout as L
+from app.runtime.group import GroupConfig, WorkerGroup
 from app.runtime.protocol import (
     MAX_COMMAND_BYTES,
     ExperimentRecord,
@@ -149,6 +150,9 @@ class UnitRuntime:
     on_event : called from a background thread with ``(kind, payload)`` for
         ``fault``, ``crash`` and ``watchdog`` events
     on_watchdog : extra app-side safe-state action when the watchdog trips
+    group : realtime pacing: the worker group (one process per core, several units) to
+        run in; None: a group of its own, started and stopped with the unit. Lockstep
+        units always have a worker process of their own.
     """
 
     def __init__(
@@ -158,9 +162,12 @@ class UnitRuntime:
         name: str = "unit",
         on_event: Callable[[str, Any], None] | None = None,
         on_watchdog: Callable[[WatchdogTrip], None] | None = None,
+        group: WorkerGroup | None = None,
     ) -> None:
         self.config = config
         self.name = name
+        self.group = group
+        self._own_group: WorkerGroup | None = None
         self._on_event = on_event
         self._on_watchdog = on_watchdog
         self.segment = L.TelemetrySegment.create(config.ring_capacity)
@@ -197,13 +204,23 @@ class UnitRuntime:
         self.crash = None
         self._crash_detail = None
         self.watchdog_trip = None
-        proc = self._ctx.Process(
-            target=worker_main,
-            args=(self.config, self.segment.name, cmd_r, evt_w),
-            name=f"throttlelab-runtime-{self.name}",
-            daemon=True,
-        )
-        proc.start()
+        proc: Any
+        if self.config.pacing == "realtime":
+            try:
+                proc = self._worker_group().host(self.config, self.segment.name, cmd_r, evt_w)
+            except RuntimeStartError:
+                for conn in (cmd_r, cmd_w, evt_r, evt_w):
+                    conn.close()
+                self._close_own_group()
+                raise
+        else:
+            proc = self._ctx.Process(
+                target=worker_main,
+                args=(self.config, self.segment.name, cmd_r, evt_w),
+                name=f"throttlelab-runtime-{self.name}",
+                daemon=True,
+            )
+            proc.start()
         cmd_r.close()
         evt_w.close()
         self._proc, self._cmd, self._evt = proc, cmd_w, evt_r
@@ -277,6 +294,23 @@ class UnitRuntime:
 
     def is_alive(self) -> bool:
         return self._proc is not None and self._proc.is_alive()
+
+    def _worker_group(self) -> WorkerGroup:
+        """The running group this unit joins: the one given, else a new one of its own."""
+        if self.group is not None:
+            self.group.start()
+            return self.group
+        self._close_own_group()
+        own = self._own_group = WorkerGroup(
+            GroupConfig(self.config, self.config.cpu, 1), name=self.name
+        )
+        own.start()
+        return own
+
+    def _close_own_group(self) -> None:
+        own, self._own_group = self._own_group, None
+        if own is not None:
+            own.close()
 
     @property
     def pid(self) -> int | None:
@@ -488,3 +522,4 @@ class UnitRuntime:
                     conn.close()
         self._cmd = self._evt = None
         self._reader_thread = None
+        self._close_own_group()

@@ -115,10 +115,67 @@ def _gc_counter(hdr: memoryview) -> Any:
     return count
 
 
+class UnitRefused(Exception):
+    """A unit that cannot run: its driver, law or limp-home self-test refused it."""
+
+
+def build_unit(
+    config: RuntimeConfig,
+    segment: L.TelemetrySegment,
+    cmd_conn: Connection,
+    sender: _Sender,
+    opened: list[ThrottleDriver],
+) -> tuple[Runner, dict[str, Any] | None]:
+    """Open the unit's driver, build its law and loop, run its self-test.
+
+    Returns the runner and the self-test's report (None when it does not run); raises
+    :class:`UnitRefused` with the reason. The opened driver is appended to ``opened`` as
+    soon as it exists, so the caller disables and closes it whatever happens next.
+    """
+    hdr = segment.header_mv
+    try:
+        driver = open_driver(config.driver)
+        opened.append(driver)
+        guarded = GuardedDriver(driver, hdr)
+        law = prepare_law(config.law) if config.law is not None else None
+        for spec in config.warm_laws:
+            prepare_law(spec)
+        loop = UnitLoop(guarded, law, config, segment, sender.put)
+        runner = Runner(
+            loop, CommandInbox(cmd_conn), sender.reply, segment.hist_mv, segment.stalls_mv
+        )
+    except Exception as exc:
+        raise UnitRefused(f"{type(exc).__name__}: {exc}") from None
+    self_test = None
+    if config.runs_self_test:
+        try:
+            result = run_limp_home_self_test(config, guarded)
+        except Exception as exc:
+            raise UnitRefused(f"limp-home self-test: {type(exc).__name__}: {exc}") from None
+        hdr[L.H_SELF_TEST] = 1 if result.passed else 2
+        hdr[L.H_SELF_TEST_US] = round(result.time_s * 1e6)
+        if not result.passed:
+            raise UnitRefused(f"unit refused: {result.reason}")
+        self_test = {"passed": True, "time_s": result.time_s, "reason": result.reason}
+    else:
+        hdr[L.H_SELF_TEST] = 0
+    return runner, self_test
+
+
+def mark_running(hdr: memoryview, config: RuntimeConfig, granted: Granted) -> None:
+    """The header words a running unit's readers check (pid, generation, state)."""
+    hdr[L.H_GRANTED] = int(granted)
+    hdr[L.H_PACING] = 1 if config.pacing == "realtime" else 0
+    hdr[L.H_PID] = os.getpid()
+    hdr[L.H_GENERATION] += 1
+    hdr[L.H_STATE] = L.STATE_RUNNING
+
+
 def worker_main(
     config: RuntimeConfig, segment_name: str, cmd_conn: Connection, evt_conn: Connection
 ) -> None:
-    """Entry point of the worker process."""
+    """Entry point of a one-unit worker process (lockstep pacing; realtime units run in
+    a worker group, :func:`app.runtime.group.group_main`, though this runs them too)."""
     limit_blas_threads()  # before any law runs a matrix routine (see app.threads)
     for module in COMMAND_MODULES:
         importlib.import_module(module)
@@ -126,36 +183,13 @@ def worker_main(
     segment = L.TelemetrySegment.attach(segment_name)
     hdr = segment.header_mv
     sender = _Sender(evt_conn)
-    driver: ThrottleDriver | None = None
+    opened: list[ThrottleDriver] = []
     try:
         try:
-            driver = open_driver(config.driver)
-            guarded = GuardedDriver(driver, hdr)
-            law = prepare_law(config.law) if config.law is not None else None
-            for spec in config.warm_laws:
-                prepare_law(spec)
-            loop = UnitLoop(guarded, law, config, segment, sender.put)
-            runner = Runner(
-                loop, CommandInbox(cmd_conn), sender.reply, segment.hist_mv, segment.stalls_mv
-            )
-        except Exception as exc:
-            sender.put(("startup_error", f"{type(exc).__name__}: {exc}"))
+            runner, self_test = build_unit(config, segment, cmd_conn, sender, opened)
+        except UnitRefused as exc:
+            sender.put(("startup_error", str(exc)))
             raise SystemExit(1) from None
-        self_test = None
-        if config.runs_self_test:
-            try:
-                result = run_limp_home_self_test(config, guarded)
-            except Exception as exc:
-                sender.put(("startup_error", f"limp-home self-test: {type(exc).__name__}: {exc}"))
-                raise SystemExit(1) from None
-            hdr[L.H_SELF_TEST] = 1 if result.passed else 2
-            hdr[L.H_SELF_TEST_US] = round(result.time_s * 1e6)
-            if not result.passed:
-                sender.put(("startup_error", f"unit refused: {result.reason}"))
-                raise SystemExit(1)
-            self_test = {"passed": True, "time_s": result.time_s, "reason": result.reason}
-        else:
-            hdr[L.H_SELF_TEST] = 0
         realtime = config.pacing == "realtime"
         if realtime:
             # a control thread waking up while another thread of the worker holds the GIL
@@ -171,11 +205,7 @@ def worker_main(
         granted, line = Granted.NONE, "lockstep pacing: no affinity, no SCHED_FIFO"
         if realtime:
             granted, line = apply_realtime_privileges(config)
-        hdr[L.H_GRANTED] = int(granted)
-        hdr[L.H_PACING] = 1 if config.pacing == "realtime" else 0
-        hdr[L.H_PID] = os.getpid()
-        hdr[L.H_GENERATION] += 1
-        hdr[L.H_STATE] = L.STATE_RUNNING
+        mark_running(hdr, config, granted)
         sender.put(
             (
                 "ready",
@@ -197,7 +227,7 @@ def worker_main(
             gc.enable()
         hdr[L.H_STATE] = L.STATE_STOPPED
     finally:
-        if driver is not None:
+        for driver in opened:
             with contextlib.suppress(Exception):
                 driver.disable()
             with contextlib.suppress(Exception):

@@ -31,7 +31,11 @@ class AppContext:
 
     def __post_init__(self) -> None:
         if self.runtimes is None:
-            self.runtimes = RuntimeManager(self.store, self.settings.runtime_pacing)
+            self.runtimes = RuntimeManager(
+                self.store,
+                self.settings.runtime_pacing,
+                units_per_core=self.settings.runtime_units_per_core,
+            )
 
     @property
     def live(self) -> RuntimeManager:

@@ -1,4 +1,10 @@
-"""Connected units: one :class:`~app.runtime.UnitRuntime` worker per unit, supervised here.
+"""Connected units: a :class:`~app.runtime.UnitRuntime` handle per unit, supervised here.
+
+In realtime pacing the units run in worker groups, one SCHED_FIFO process per CPU the
+station may own (:func:`realtime_cpus`), each ticking up to ``units_per_core`` units: a
+connect joins the unit to a group with room, else starts a group on a free CPU, else
+answers 409 naming the capacity. A group whose last unit disconnects stops (its CPU is
+free again). Lockstep units keep a worker process each.
 
 ``connect`` builds the worker's configuration from the unit's row (simulated address or
 CAN bus settings) with the ``thesis`` control law for closed loop; ``disconnect`` stops
@@ -19,6 +25,7 @@ from datetime import UTC, datetime
 from typing import Any
 
 from app.runtime import (
+    UNITS_PER_CORE,
     DriverSpec,
     LawSpec,
     RuntimeCommandError,
@@ -26,7 +33,9 @@ from app.runtime import (
     RuntimeFault,
     UnitRuntime,
     WorkerDiedError,
+    WorkerGroup,
 )
+from app.runtime.group import GroupConfig
 from app.services.activation import warm_laws
 from app.services.metrics import Gauge
 from app.store import Conflict, Store, StoreError, units
@@ -54,7 +63,7 @@ def realtime_cpus() -> list[int]:
 
 
 class CapacityExceeded(Conflict):
-    """Every CPU a realtime worker may own already has one."""
+    """Every worker group on every CPU a realtime worker may own is full."""
 
 
 class NotConnected(Conflict):
@@ -136,41 +145,90 @@ def runtime_config(unit: Unit, pacing: str) -> RuntimeConfig:
 
 
 class RuntimeManager:
-    """The app's running unit workers, by unit id (thread-safe)."""
+    """The app's connected units by unit id, and their worker groups by CPU (thread-safe).
+
+    Parameters
+    ----------
+    store : the store (unit rows)
+    pacing : ``realtime`` (worker groups) or ``lockstep`` (a worker process per unit)
+    cpus : the CPUs worker groups are pinned to (default :func:`realtime_cpus`)
+    units_per_core : the units one group ticks (``Settings.runtime_units_per_core``)
+    """
 
     def __init__(
-        self, store: Store, pacing: str = "realtime", cpus: list[int] | None = None
+        self,
+        store: Store,
+        pacing: str = "realtime",
+        cpus: list[int] | None = None,
+        units_per_core: int = UNITS_PER_CORE,
     ) -> None:
+        if units_per_core < 1:
+            raise ValueError(f"units_per_core must be >= 1, got {units_per_core}")
         self.store = store
         self.pacing = pacing
-        #: the CPUs realtime workers are pinned to, one worker per CPU
+        #: the CPUs worker groups are pinned to, one group per CPU
         self.cpus = realtime_cpus() if cpus is None else list(cpus)
+        self.units_per_core = units_per_core
         self._runtimes: dict[int, UnitRuntime] = {}
-        self._cpu_of: dict[int, int] = {}
+        self._groups: dict[int, WorkerGroup] = {}
+        self._group_of: dict[int, int] = {}  # unit id -> CPU of its group
         self._lock = threading.Lock()
         self._starting: dict[int, int | None] = {}
 
-    def _claim_cpu(self, unit_id: int) -> int | None:
-        """A free CPU for the unit's realtime worker (lockstep: None); under the lock."""
+    def _place(self, unit_id: int, config: RuntimeConfig) -> int | None:
+        """The CPU of the group the unit joins (lockstep: None); under the lock.
+
+        A live group with room first (the lowest-numbered of them), else a new group on
+        a free CPU; CapacityExceeded when every CPU's group is full.
+        """
         if self.pacing != "realtime":
             return None
-        taken = {
-            cpu
-            for uid, cpu in self._cpu_of.items()
-            if uid != unit_id and (uid in self._starting or self._alive(uid))
-        } | {cpu for uid, cpu in self._starting.items() if cpu is not None}
+        load: dict[int, int] = {}
+        for uid, cpu in list(self._group_of.items()) + list(self._starting.items()):
+            if cpu is not None and uid != unit_id and (uid in self._starting or self._alive(uid)):
+                load[cpu] = load.get(cpu, 0) + 1
         for cpu in self.cpus:
-            if cpu not in taken:
+            group = self._groups.get(cpu)
+            if group is not None and group.is_alive() and load.get(cpu, 0) < group.capacity:
                 return cpu
+        for cpu in self.cpus:
+            group = self._groups.get(cpu)
+            if load.get(cpu, 0) == 0 and (group is None or not group.is_alive()):
+                self._groups[cpu] = WorkerGroup(
+                    GroupConfig(config, cpu, self.units_per_core), name=f"cpu{cpu}"
+                )
+                return cpu
+        total = self.units_per_core * len(self.cpus)
         raise CapacityExceeded(
-            f"unit {unit_id}: this station runs at most {len(self.cpus)} realtime unit(s), one "
-            f"per CPU it may own (CPUs {sorted(self.cpus)}), and all are connected; "
-            "disconnect a unit first"
+            f"unit {unit_id}: this station runs at most {total} realtime unit(s): "
+            f"{self.units_per_core} per core on the {len(self.cpus)} CPU(s) it may own "
+            f"(CPUs {sorted(self.cpus)}), and all are connected; disconnect a unit first"
         )
 
     def _alive(self, unit_id: int) -> bool:
         runtime = self._runtimes.get(unit_id)
         return runtime is not None and runtime.is_alive()
+
+    def placement(self) -> dict[int, list[int]]:
+        """The connected realtime units by the CPU of their worker group."""
+        with self._lock:
+            out: dict[int, list[int]] = {}
+            for uid, cpu in sorted(self._group_of.items()):
+                if self._alive(uid):
+                    out.setdefault(cpu, []).append(uid)
+            return out
+
+    def _release_group(self, cpu: int | None) -> None:
+        """Stop the group on ``cpu`` if no unit is in it or joining it any more."""
+        if cpu is None:
+            return
+        with self._lock:
+            busy = any(c == cpu for c in self._group_of.values()) or any(
+                c == cpu for c in self._starting.values()
+            )
+            group = None if busy else self._groups.pop(cpu, None)
+        if group is not None:
+            group.close()
 
     # --- life cycle -----------------------------------------------------------------
     def connect(self, unit_id: int) -> UnitStatus:
@@ -181,14 +239,17 @@ class RuntimeManager:
             existing = self._runtimes.get(unit_id)
             if unit_id in self._starting or (existing is not None and existing.is_alive()):
                 raise Conflict(f"unit {unit_id} is already connected")
-            cpu = self._claim_cpu(unit_id)
+            self._group_of.pop(unit_id, None)
+            cpu = self._place(unit_id, config)
             self._starting[unit_id] = cpu
+            group = None if cpu is None else self._groups[cpu]
+        started = False
         try:
             if existing is not None:
                 existing.close()
             if cpu is not None:
                 config = replace(config, cpu=cpu)
-            runtime = UnitRuntime(config, name=f"unit-{unit_id}")
+            runtime = UnitRuntime(config, name=f"unit-{unit_id}", group=group)
             try:
                 runtime.start()
             except Exception as exc:  # RuntimeStartError, or the OS refusing a process
@@ -198,32 +259,44 @@ class RuntimeManager:
             with self._lock:
                 self._runtimes[unit_id] = runtime
                 if cpu is not None:
-                    self._cpu_of[unit_id] = cpu
+                    self._group_of[unit_id] = cpu
+            started = True
         finally:
             with self._lock:
                 self._starting.pop(unit_id, None)
+            if not started:
+                self._release_group(cpu)
         return self.status(unit_id)
 
     def disconnect(self, unit_id: int) -> UnitStatus:
-        """Stop the unit's worker (motor off) and free its shared memory."""
+        """Stop the unit's loop (motor off), take it out of its group, free its memory."""
         with self._lock:
             runtime = self._runtimes.pop(unit_id, None)
-            self._cpu_of.pop(unit_id, None)
+            cpu = self._group_of.pop(unit_id, None)
         if runtime is None:
             raise NotConnected(f"unit {unit_id} is not connected")
         runtime.close()
+        self._release_group(cpu)
         return UnitStatus(unit_id=unit_id, connected=False, alive=False, pid=None)
 
     def close_all(self) -> None:
-        """Stop every worker (app shutdown)."""
+        """Stop every worker and group (app shutdown)."""
         with self._lock:
             runtimes = list(self._runtimes.values())
             self._runtimes.clear()
+            self._group_of.clear()
+            groups = list(self._groups.values())
+            self._groups.clear()
         for runtime in runtimes:
             try:
                 runtime.close()
             except Exception:
                 log.exception("stopping %s failed", runtime.name)
+        for group in groups:
+            try:
+                group.close()
+            except Exception:
+                log.exception("stopping worker group %s failed", group.name)
 
     def runtime(self, unit_id: int) -> UnitRuntime:
         """The unit's worker handle (NotConnected when it has none)."""
