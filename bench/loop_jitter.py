@@ -7,6 +7,14 @@ tick compute time. Lateness is wake time minus deadline, histogrammed in 1 µs b
 (p50/p99 are bin upper edges).
 
 Idle:   .venv/bin/python bench/loop_jitter.py [--duration-s 60]
+Units:  .venv/bin/python bench/loop_jitter.py --units 1,4,16 [--duration-s 20]
+        for each N: N simulated units in one worker group (one SCHED_FIFO process on
+        one realtime CPU; every other unit in closed loop on the thesis law, the rest
+        open loop), every ring read at 20 Hz as a streamer would; a table of lateness
+        p50/p99/max, overruns and the longest run of consecutive overruns per unit and
+        overall, after the tick budget: the share of a unit's tick taken by the
+        simulator's step, the law and the ring write, checked against the configured
+        units per core (``Settings.runtime_units_per_core``).
 Loaded: .venv/bin/python bench/loop_jitter.py --loaded [--duration-s 60]
         starts the app (uvicorn, loopback, temp data dir, realtime pacing) with one
         simulated unit connected, measures that unit's worker idle, then while a load
@@ -28,7 +36,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from app.runtime import DriverSpec, RuntimeConfig, RuntimeFault, UnitRuntime
+from app.runtime import (
+    DriverSpec,
+    RuntimeCommandError,
+    RuntimeConfig,
+    RuntimeFault,
+    TelemetrySegment,
+    UnitRuntime,
+)
 from app.runtime.stalls import StallRecord
 
 STALL_THRESHOLD_S = RuntimeConfig().stall_threshold_s
@@ -320,13 +335,277 @@ def run_loaded(duration_s: float) -> tuple[JitterResult, JitterResult]:
         thread.join(10)
 
 
+# --- several units in one worker group ------------------------------------------------
+#: the lateness the last unit of a full group may see from the ticks before it [s]
+#: (the issue's target: p99 <= 200 µs with 16 units)
+LATENESS_TARGET_S = 200e-6
+#: the closed-loop units' reference [deg]
+REFERENCE_DEG = 30.0
+
+
+def _median_ns(fn: Callable[[], object], n: int = 5000) -> float:
+    """The median time of one call of ``fn`` over ``n`` calls, in blocks of 100 [ns]."""
+    import statistics
+
+    perf = time.perf_counter_ns
+    blocks = []
+    for _ in range(n // 100):
+        t0 = perf()
+        for _ in range(100):
+            fn()
+        blocks.append((perf() - t0) / 100)
+    return statistics.median(blocks)
+
+
+@dataclass(frozen=True)
+class TickBudget:
+    """A unit's share of a group tick, measured in this process [s]."""
+
+    sim_step_s: float  # the simulator: read + step
+    law_s: float  # the thesis law's update
+    ring_write_s: float  # the rest of an open-loop tick: supervisor check, record, ring
+    tick_open_s: float  # a whole open-loop tick
+    tick_closed_s: float  # a whole closed-loop tick
+
+    def lines(self, units_per_core: int) -> list[str]:
+        per_unit = max(self.tick_open_s, self.tick_closed_s)
+        used = units_per_core * per_unit
+        verdict = "within" if used <= LATENESS_TARGET_S else "EXCEEDS"
+        derived = max(1, int(LATENESS_TARGET_S // per_unit))
+        return [
+            f"tick budget per unit: simulator step {self.sim_step_s * 1e6:.1f} µs, law "
+            f"{self.law_s * 1e6:.1f} µs, ring write + supervisor "
+            f"{self.ring_write_s * 1e6:.1f} µs; whole tick open loop "
+            f"{self.tick_open_s * 1e6:.1f} µs, closed loop {self.tick_closed_s * 1e6:.1f} µs "
+            f"(the simulator's share of an open-loop tick "
+            f"{self.sim_step_s / self.tick_open_s:.0%})",
+            f"units per core {units_per_core} x {per_unit * 1e6:.1f} µs = {used * 1e6:.0f} µs "
+            f"of ticks after each wake-up: {verdict} the {LATENESS_TARGET_S * 1e6:.0f} µs "
+            f"lateness target of the last unit (the target allows {derived} unit(s) per core "
+            "at this cost)",
+        ]
+
+
+def tick_budget() -> TickBudget:
+    """Time the parts of a unit's tick in this process (the group's control thread runs
+    the same code, pinned, at SCHED_FIFO)."""
+    from app.runtime.loop import GuardedDriver, UnitLoop
+    from app.services.laws import unit_law
+    from hardware.simulated import SimulatedThrottle
+
+    seg = TelemetrySegment.create(1 << 12)
+    try:
+        sim = SimulatedThrottle(seed=0)
+        sim.enable()
+        sim.write(1.5)
+
+        def sim_step() -> None:
+            sim.read()
+            sim.step()
+
+        law = unit_law()
+        angle = sim.read().sensor1_deg
+        law.reset(angle)
+
+        def law_update() -> None:
+            law.update(angle, REFERENCE_DEG)
+
+        cfg = RuntimeConfig(pacing="realtime", ring_capacity=1 << 12)
+        loop = UnitLoop(
+            GuardedDriver(SimulatedThrottle(seed=1), seg.header_mv), unit_law(), cfg, seg,
+            lambda _e: None,
+        )  # fmt: skip
+        loop.handle(0, "set_voltage", {"voltage_v": 1.5})
+        loop.handle(0, "set_mode", {"mode": "voltage"})
+        for _ in range(500):
+            sim_step(), law_update(), loop.tick()  # warm the caches and compiled code
+        sim_s = _median_ns(sim_step) * 1e-9
+        law_s = _median_ns(law_update) * 1e-9
+        open_s = _median_ns(loop.tick) * 1e-9
+        loop.handle(0, "set_reference", {"reference_deg": REFERENCE_DEG, "enter": True})
+        for _ in range(500):
+            loop.tick()
+        closed_s = _median_ns(loop.tick) * 1e-9
+        del loop
+    finally:
+        seg.close()
+    return TickBudget(sim_s, law_s, max(0.0, open_s - sim_s), open_s, closed_s)
+
+
+@dataclass(frozen=True)
+class UnitRow:
+    label: str
+    mode: str
+    ticks: int
+    p50_s: float
+    p99_s: float
+    max_s: float
+    overruns: int
+    longest_run: int
+    faults: str
+
+    def line(self) -> str:
+        return (
+            f"{self.label:>9} {self.mode:>11} {self.ticks:>8} {self.p50_s * 1e6:>8.0f} "
+            f"{self.p99_s * 1e6:>8.0f} {self.max_s * 1e6:>8.0f} {self.overruns:>8} "
+            f"{self.longest_run:>8}  {self.faults or '-'}"
+        )
+
+
+HEADER = (
+    f"{'unit':>9} {'mode':>11} {'ticks':>8} {'p50 µs':>8} {'p99 µs':>8} {'max µs':>8} "
+    f"{'overruns':>8} {'run':>8}  faults"
+)
+
+
+def _row(label: str, mode: str, hist: Any, overruns: int, run: int, faults: str) -> UnitRow:
+    import numpy as np
+
+    from app.runtime import lateness_percentiles_s
+    from app.runtime import layout as L
+
+    p50, p99 = lateness_percentiles_s(hist, (0.5, 0.99))
+    nonzero = np.nonzero(hist)[0]
+    top = (int(nonzero[-1]) + 1) * L.HIST_BIN_NS * 1e-9 if nonzero.size else float("nan")
+    return UnitRow(label, mode, int(hist.sum()), p50, p99, top, overruns, run, faults)
+
+
+def measure_units(n: int, duration_s: float) -> list[UnitRow]:
+    """N simulated units in one worker group for ``duration_s``: a row per unit, then
+    the overall row (lateness over every unit's ticks; max is the top histogram bin)."""
+    from app.runtime import GroupConfig, LawSpec, WorkerGroup
+    from app.services.activation import warm_laws
+    from app.services.runtime import LAW_FACTORY, realtime_cpus
+
+    cpu = realtime_cpus()[0]
+
+    def config(seed: int) -> RuntimeConfig:
+        return RuntimeConfig(
+            driver=DriverSpec("simulated", {"seed": seed}),
+            law=LawSpec(LAW_FACTORY, {}),
+            pacing="realtime",
+            cpu=cpu,
+            warm_laws=warm_laws(),
+        )
+
+    group = WorkerGroup(GroupConfig(config(0), cpu, n), name=f"bench-{n}")
+    group.start()
+    units: list[UnitRuntime] = []
+    closed = [i % 2 == 1 for i in range(n)]
+    try:
+        for i in range(n):
+            rt = UnitRuntime(config(i), name=f"u{i}", group=group)
+            units.append(rt)
+            rt.start()
+        time.sleep(0.5)  # settle past the joins
+
+        def drive(rt: UnitRuntime, is_closed: bool) -> None:
+            if is_closed:
+                rt.request("set_reference", reference_deg=REFERENCE_DEG, enter=True)
+            else:
+                rt.request("set_voltage", voltage_v=1.5, enter=True)
+
+        for rt, is_closed in zip(units, closed, strict=True):
+            for attempt in (1, 2):  # a stall during the joins may have latched a fault
+                try:
+                    drive(rt, is_closed)
+                    break
+                except RuntimeCommandError as exc:
+                    print(f"  {rt.name}: {exc}" + ("; reset, driven again" if attempt == 1 else
+                                                  "; measured with the motor off"))  # fmt: skip
+                    rt.reset_fault()
+        time.sleep(0.5)
+        readers = [rt.reader() for rt in units]
+        before = [rt.health() for rt in units]
+        seqs = [r.head for r in readers]
+        t_end = time.monotonic() + duration_s
+        while time.monotonic() < t_end:  # the app side reads every ring at ~20 Hz
+            time.sleep(0.05)
+            for k, reader in enumerate(readers):
+                _, seqs[k], _ = reader.read_since(seqs[k])
+        after = [rt.health() for rt in units]
+    finally:
+        for rt in units:
+            with contextlib.suppress(Exception):
+                rt.close()
+        group.close()
+    rows = []
+    total = None
+    for i, (b, a) in enumerate(zip(before, after, strict=True)):
+        hist = a.lateness_hist - b.lateness_hist
+        total = hist if total is None else total + hist
+        faults = ", ".join(str(f.name) for f in RuntimeFault if f and a.faults & f)
+        mode = "closed_loop" if closed[i] else "voltage"
+        rows.append(
+            _row(f"u{i}", mode, hist, a.overruns - b.overruns, a.longest_overrun_run, faults)
+        )
+    assert total is not None
+    rows.append(
+        _row(
+            f"all {n}",
+            "mix" if n > 1 else rows[0].mode,
+            total,
+            max(r.overruns for r in rows),
+            max(r.longest_run for r in rows),
+            ", ".join(sorted({r.faults for r in rows if r.faults})),
+        )
+    )
+    return rows
+
+
+def run_units(counts: list[int], duration_s: float) -> dict[int, list[UnitRow]]:
+    """The tick budget, then a table per N; returns the rows by N."""
+    from app.config import Settings
+
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; {os.cpu_count()} CPUs")
+    budget = tick_budget()
+    for line in budget.lines(Settings().runtime_units_per_core):
+        print(line)
+    out = {}
+    for n in counts:
+        rows = measure_units(n, duration_s)
+        out[n] = rows
+        print(f"\n{n} unit(s), one worker group, {duration_s:.0f} s "
+              f"(run = longest run of consecutive overruns since the unit started)")  # fmt: skip
+        print(HEADER)
+        for row in rows if n > 1 else rows[-1:]:
+            print(row.line())
+        if n > 1:
+            spacing = (rows[-2].p50_s - rows[0].p50_s) / (n - 1)
+            print(f"  a unit's share of the group's tick (median lateness of the last unit "
+                  f"minus the first's, over {n - 1}): {spacing * 1e6:.1f} µs")  # fmt: skip
+    print("\nsummary (all units):")
+    print(f"{'N':>4} {'p50 µs':>8} {'p99 µs':>8} {'max µs':>8} {'overruns':>8} {'run':>4}")
+    for n, rows in out.items():
+        r = rows[-1]
+        print(f"{n:>4} {r.p50_s * 1e6:>8.0f} {r.p99_s * 1e6:>8.0f} {r.max_s * 1e6:>8.0f} "
+              f"{r.overruns:>8} {r.longest_run:>4}")  # fmt: skip
+    load = os.getloadavg()
+    print(f"load average at the end {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration-s", type=float, default=60.0, help="seconds (default 60)")
     parser.add_argument("--loaded", action="store_true", help="idle, then REST + 10 WS load")
+    parser.add_argument(
+        "--units", default=None, metavar="N[,N...]",
+        help="N simulated units in one worker group, e.g. 1,4,16 (a table per N)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     if not args.duration_s > 0:
         parser.error(f"--duration-s must be > 0, got {args.duration_s}")
+    if args.units is not None:
+        try:
+            counts = [int(part) for part in args.units.split(",")]
+        except ValueError:
+            parser.error(f"--units must be counts separated by commas, got {args.units!r}")
+        if not counts or min(counts) < 1:
+            parser.error(f"--units counts must be >= 1, got {args.units!r}")
+        run_units(counts, args.duration_s)
+        return 0
     if args.loaded:
         run_loaded(args.duration_s)
         return 0

@@ -11,7 +11,10 @@ refused-command probe (refusals against a faulted, an off and a disconnected uni
 changed state: ``refused_state_changes``), a SIGKILL of a connected unit's worker seen
 through the API, the load run of tests/reliability/load.py on a live serve (realtime, 20
 WebSocket clients + REST; --quick: 10 s, else 60 s) and a realtime run read from the
-telemetry ring (sequence gaps). Prints JSON with --json, else a table; the summary keys
+telemetry ring (sequence gaps), and the multi-unit jitter of bench/loop_jitter.py --units
+with 16 simulated units in one worker group (--quick: 5 s, else 20 s; ``multi_unit_*``:
+lateness p50/p99/max over every unit's ticks, the worst unit's p99, overruns and the
+longest run of consecutive overruns). Prints JSON with --json, else a table; the summary keys
 are ``faults_injected, faults_detected, worst_detection_ms, requests, http_5xx, kills,
 approvals_lost, sequence_gaps`` (requests, 5xx, kills and gaps summed over the parts,
 which are also given one by one).
@@ -197,6 +200,30 @@ def _load(seconds: float) -> dict[str, Any]:
     }
 
 
+#: the units of the multi-unit jitter section (the issue's target: p99 <= 200 µs and no run
+#: of more than 3 overruns with 16 units)
+MULTI_UNITS = 16
+
+
+def _multi_unit(seconds: float) -> dict[str, Any]:
+    from bench.loop_jitter import measure_units
+
+    rows = measure_units(MULTI_UNITS, seconds)
+    overall, units = rows[-1], rows[:-1]
+    return {
+        "multi_unit_units": MULTI_UNITS,
+        "multi_unit_s": seconds,
+        "multi_unit_ticks": overall.ticks,
+        "multi_unit_lateness_p50_us": round(overall.p50_s * 1e6, 1),
+        "multi_unit_lateness_p99_us": round(overall.p99_s * 1e6, 1),
+        "multi_unit_lateness_max_us": round(overall.max_s * 1e6, 1),
+        "multi_unit_worst_unit_p99_us": round(max(r.p99_s for r in units) * 1e6, 1),
+        "multi_unit_overruns": overall.overruns,
+        "multi_unit_longest_overrun_run": overall.longest_run,
+        "multi_unit_faults": overall.faults,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a small run (a minute or two)")
@@ -224,6 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     fuzz = _fuzz(examples)
     kill = _worker_kill()
     load = _load(10.0 if args.quick else 60.0)
+    multi = _multi_unit(5.0 if args.quick else 20.0)
     out["requests"] = (
         roles["requests"] + fuzz["fuzz_requests"] + kill["worker_kill_requests"]
         + load["load_rest_requests"]
@@ -239,6 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     out.update(fuzz)
     out.update(kill)
     out.update(load)
+    out.update(multi)
     out["elapsed_s"] = round(time.monotonic() - t0, 1)
     summary = ("faults_injected", "faults_detected", "worst_detection_ms", "requests",
                "http_5xx", "kills", "approvals_lost", "sequence_gaps")  # fmt: skip

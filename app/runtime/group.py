@@ -1,7 +1,7 @@
 """Worker groups: several units' loops ticked by one real-time worker process per core.
 
-A busy-waiting SCHED_FIFO process owns its CPU, so one process per unit capped a station
-at one unit per CPU. A group is one such process: its control thread (the process's
+A busy-waiting SCHED_FIFO process owns its CPU, so a station runs one such process per
+CPU it may own and puts several units in it: a group. Its control thread (the process's
 main thread, pinned and SCHED_FIFO) ticks every member once per period on a shared
 deadline (:class:`app.runtime.pacing.GroupPacer`). Each member keeps everything a
 one-unit worker has: its own driver, law, :class:`~app.runtime.loop.UnitLoop`, command
@@ -28,6 +28,7 @@ reaper thread tears down a unit that left (motor already off) and reports it.
 from __future__ import annotations
 
 import contextlib
+import copy
 import gc
 import importlib
 import logging
@@ -47,13 +48,14 @@ from typing import Any
 
 from app.runtime import layout as L
 from app.runtime.laws import Scheduling, prepare_law
+from app.runtime.loop import GuardedDriver, UnitLoop
 from app.runtime.pacing import (
     GroupPacer,
     Runner,
     apply_realtime_privileges,
     drop_realtime_privileges,
 )
-from app.runtime.protocol import Granted, RuntimeConfig, RuntimeStartError
+from app.runtime.protocol import ControlLaw, Granted, LawSpec, RuntimeConfig, RuntimeStartError
 from app.runtime.worker import (
     COMMAND_MODULES,
     GIL_SWITCH_INTERVAL_S,
@@ -61,6 +63,7 @@ from app.runtime.worker import (
     _Sender,
     build_unit,
     mark_running,
+    open_driver,
 )
 from app.threads import limit_blas_threads
 from hardware.base import ThrottleDriver
@@ -72,8 +75,9 @@ log = logging.getLogger("app.runtime")
 class GroupConfig:
     """A worker group's pacing and placement.
 
-    ``pacing`` carries the period, spin, stall threshold, SCHED_FIFO priority and the
-    laws warmed at start-up (every member must have the same period); ``cpu`` is the
+    ``pacing`` is a unit's configuration: the period, spin, stall threshold and
+    SCHED_FIFO priority of the group (every member must have the same period), and the
+    driver and laws whose code the group loads at start-up (:func:`warm_unit`); ``cpu`` is the
     CPU the control thread is pinned to; ``capacity`` the most units it hosts.
     """
 
@@ -102,8 +106,16 @@ class _Member:
 class _GroupHost:
     """The group process's bookkeeping: joins (helper thread) and leaves (reaper)."""
 
-    def __init__(self, settings: GroupConfig, ctl: Connection) -> None:
+    def __init__(
+        self, settings: GroupConfig, ctl: Connection, warmed: ControlLaw | None = None
+    ) -> None:
         self.settings = settings
+        #: prepared laws by spec: a joining unit gets a copy (building one takes about a
+        #: second of CPU, at SCHED_FIFO on the group's CPU: long enough for the kernel's
+        #: realtime throttling to stop every member for tens of milliseconds)
+        self._laws: dict[str, ControlLaw] = {}
+        if warmed is not None and settings.pacing.law is not None:
+            self._laws[self._law_key(settings.pacing.law)] = warmed
         self.ctl = ctl
         self._ctl_lock = threading.Lock()
         cfg = settings.pacing
@@ -161,7 +173,11 @@ class _GroupHost:
             if self.helper is not None:
                 self.helper.apply()
             self._check(config)
-            runner, self_test = build_unit(config, segment, cmd_conn, sender, drivers)
+            # the group loaded the laws' code at start-up (warm_unit): not again here
+            unit = replace(config, warm_laws=())
+            runner, self_test = build_unit(
+                unit, segment, cmd_conn, sender, drivers, make_law=self.law_for
+            )
             runner.prime()  # the unit's first tick, outside the schedule
         except Exception as exc:
             reason = str(exc) if isinstance(exc, UnitRefused) else f"{type(exc).__name__}: {exc}"
@@ -190,6 +206,18 @@ class _GroupHost:
             )
         )
         self.send(("added", key))
+
+    @staticmethod
+    def _law_key(spec: LawSpec) -> str:
+        return repr((spec.factory, sorted(spec.kwargs.items())))
+
+    def law_for(self, spec: LawSpec) -> ControlLaw:
+        """A fresh law for ``spec``: a copy of the one prepared for an earlier unit."""
+        key = self._law_key(spec)
+        law = self._laws.get(key)
+        if law is None:
+            law = self._laws[key] = prepare_law(spec)
+        return copy.deepcopy(law)
 
     def _check(self, config: RuntimeConfig) -> None:
         group = self.settings.pacing
@@ -241,6 +269,59 @@ class _GroupHost:
         return out
 
 
+#: driver kinds a group opens a scratch instance of at start-up to load their code (a
+#: bus driver is not opened twice: its code is plain Python, nothing to load)
+WARMED_DRIVERS = ("simulated", "simulated-can")
+
+
+def warm_unit(config: RuntimeConfig) -> ControlLaw | None:
+    """Load the code a unit like ``config`` runs, before the group's loop starts.
+
+    Ticks a scratch loop (its own segment, a copy of the law and a scratch simulated
+    driver) in open and closed loop: the first calls of a law's or a simulator's
+    compiled kernels load them, tens to hundreds of milliseconds holding the GIL; in a
+    joining unit's build that would stall every running member. Returns the prepared
+    law of ``config`` (None without one).
+    """
+    for spec in config.warm_laws:
+        prepare_law(spec)
+    law = prepare_law(config.law) if config.law is not None else None
+    if config.driver.name not in WARMED_DRIVERS:
+        return law
+    segment = L.TelemetrySegment.create(256)
+    scratch = copy.deepcopy(law)
+    driver = open_driver(config.driver)
+    try:
+        loop = UnitLoop(
+            GuardedDriver(driver, segment.header_mv),
+            scratch,
+            replace(config, ring_capacity=256),
+            segment,
+            lambda _event: None,
+        )
+        loop.handle(0, "set_voltage", {"voltage_v": 1.0})
+        loop.handle(0, "set_mode", {"mode": "voltage"})
+        for _ in range(WARM_TICKS):
+            loop.tick()
+        if scratch is not None:
+            loop.handle(0, "set_mode", {"mode": "closed_loop"})
+            for _ in range(WARM_TICKS):
+                loop.tick()
+        loop.handle(0, "set_mode", {"mode": "off"})
+        del loop
+    finally:
+        with contextlib.suppress(Exception):
+            driver.disable()
+        with contextlib.suppress(Exception):
+            driver.close()
+        segment.close()
+    return law
+
+
+#: ticks of each mode in :func:`warm_unit`
+WARM_TICKS = 100
+
+
 def group_main(settings: GroupConfig, ctl: Connection) -> None:
     """Entry point of a worker group process."""
     limit_blas_threads()  # before any law runs a matrix routine (see app.threads)
@@ -248,13 +329,12 @@ def group_main(settings: GroupConfig, ctl: Connection) -> None:
         importlib.import_module(module)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the app stops us, not the terminal
     try:
-        for spec in settings.pacing.warm_laws:
-            prepare_law(spec)
+        warmed = warm_unit(settings.pacing)
     except Exception as exc:
         with contextlib.suppress(OSError):
-            ctl.send(("startup_error", f"warming the laws: {type(exc).__name__}: {exc}"))
+            ctl.send(("startup_error", f"warming a unit's code: {type(exc).__name__}: {exc}"))
         raise SystemExit(1) from None
-    host = _GroupHost(settings, ctl)
+    host = _GroupHost(settings, ctl, warmed)
     # helpers start before the control thread takes its CPU and SCHED_FIFO (threads
     # inherit both): they stay ordinary threads unless they ask for more
     serve = threading.Thread(target=host.serve, name="group-admin", daemon=True)

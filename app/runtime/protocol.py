@@ -41,11 +41,12 @@ COMMANDS = (
 #: so this bounds the time a command can take from the loop's period
 MAX_COMMAND_BYTES = 4 << 20
 
-#: the units one worker group ticks by default (``Settings.runtime_units_per_core``):
-#: a unit's share of a tick (simulator step, law, ring write, accounting) is a few
-#: microseconds, so 16 of them leave most of the 1 ms period to the sleep and the spin;
-#: ``bench/loop_jitter.py --units`` measures that share and checks this against it
-UNITS_PER_CORE = 16
+#: the units one worker group ticks by default (``Settings.runtime_units_per_core``). The
+#: members are ticked in turn after the wake-up, so the last one starts its tick after
+#: the others' ticks: with a unit's share of a tick measured by ``bench/loop_jitter.py
+#: --units`` (the simulated unit's, dominated by the simulator's step), this many keep
+#: the last unit's lateness within the 200 µs target
+UNITS_PER_CORE = 4
 
 #: simulator methods the ``inject`` command may call (on the driver or its ``sim``)
 INJECTABLE = (

@@ -16,6 +16,7 @@ import signal
 import sys
 import threading
 import traceback
+from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -26,7 +27,14 @@ from app.runtime.inbox import CommandInbox
 from app.runtime.laws import prepare_law
 from app.runtime.loop import GuardedDriver, UnitLoop
 from app.runtime.pacing import Runner, apply_realtime_privileges, drop_realtime_privileges
-from app.runtime.protocol import DriverSpec, ExperimentRecord, Granted, RuntimeConfig
+from app.runtime.protocol import (
+    ControlLaw,
+    DriverSpec,
+    ExperimentRecord,
+    Granted,
+    LawSpec,
+    RuntimeConfig,
+)
 from app.runtime.selftest import run_limp_home_self_test
 from app.threads import limit_blas_threads
 from hardware.base import ThrottleDriver
@@ -125,8 +133,10 @@ def build_unit(
     cmd_conn: Connection,
     sender: _Sender,
     opened: list[ThrottleDriver],
+    make_law: Callable[[LawSpec], ControlLaw] = prepare_law,
 ) -> tuple[Runner, dict[str, Any] | None]:
-    """Open the unit's driver, build its law and loop, run its self-test.
+    """Open the unit's driver, build its law (with ``make_law``) and loop, run its
+    self-test.
 
     Returns the runner and the self-test's report (None when it does not run); raises
     :class:`UnitRefused` with the reason. The opened driver is appended to ``opened`` as
@@ -137,7 +147,7 @@ def build_unit(
         driver = open_driver(config.driver)
         opened.append(driver)
         guarded = GuardedDriver(driver, hdr)
-        law = prepare_law(config.law) if config.law is not None else None
+        law = make_law(config.law) if config.law is not None else None
         for spec in config.warm_laws:
             prepare_law(spec)
         loop = UnitLoop(guarded, law, config, segment, sender.put)
