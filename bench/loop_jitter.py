@@ -386,9 +386,25 @@ class TickBudget:
         ]
 
 
-def tick_budget() -> TickBudget:
-    """Time the parts of a unit's tick in this process (the group's control thread runs
-    the same code, pinned, at SCHED_FIFO)."""
+def tick_budget(cpu: int | None = None) -> TickBudget:
+    """Time the parts of a unit's tick in this thread, pinned to ``cpu`` at SCHED_FIFO
+    as a group's control thread runs them (what the OS refuses is left as is)."""
+    from app.runtime.pacing import apply_realtime_privileges, drop_realtime_privileges
+
+    before = os.sched_getaffinity(0)
+    apply_realtime_privileges(RuntimeConfig(pacing="realtime", cpu=cpu))
+    try:
+        return _tick_budget()
+    finally:
+        drop_realtime_privileges()
+        os.sched_setaffinity(0, before)
+
+
+def _pause() -> None:
+    time.sleep(0.2)  # leave the CPU to others between two timings (no RT throttling)
+
+
+def _tick_budget() -> TickBudget:
     from app.runtime.loop import GuardedDriver, UnitLoop
     from app.services.laws import unit_law
     from hardware.simulated import SimulatedThrottle
@@ -419,12 +435,16 @@ def tick_budget() -> TickBudget:
         loop.handle(0, "set_mode", {"mode": "voltage"})
         for _ in range(500):
             sim_step(), law_update(), loop.tick()  # warm the caches and compiled code
+        _pause()
         sim_s = _median_ns(sim_step) * 1e-9
+        _pause()
         law_s = _median_ns(law_update) * 1e-9
+        _pause()
         open_s = _median_ns(loop.tick) * 1e-9
         loop.handle(0, "set_reference", {"reference_deg": REFERENCE_DEG, "enter": True})
         for _ in range(500):
             loop.tick()
+        _pause()
         closed_s = _median_ns(loop.tick) * 1e-9
         del loop
     finally:
@@ -559,7 +579,9 @@ def run_units(counts: list[int], duration_s: float) -> dict[int, list[UnitRow]]:
 
     load = os.getloadavg()
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; {os.cpu_count()} CPUs")
-    budget = tick_budget()
+    from app.services.runtime import realtime_cpus
+
+    budget = tick_budget(realtime_cpus()[0])
     for line in budget.lines(Settings().runtime_units_per_core):
         print(line)
     out = {}

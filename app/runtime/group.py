@@ -64,6 +64,7 @@ from app.runtime.worker import (
     build_unit,
     mark_running,
     open_driver,
+    release_driver,
 )
 from app.threads import limit_blas_threads
 from hardware.base import ThrottleDriver
@@ -251,10 +252,7 @@ class _GroupHost:
         if member.runner is not None:
             member.runner.laws.close()
         for driver in member.drivers:
-            with contextlib.suppress(Exception):
-                driver.disable()
-            with contextlib.suppress(Exception):
-                driver.close()
+            release_driver(driver)
         member.sender.close()  # sends what is queued (the stop's reply) first
         for conn in member.conns:
             with contextlib.suppress(OSError):
@@ -310,10 +308,7 @@ def warm_unit(config: RuntimeConfig) -> ControlLaw | None:
         loop.handle(0, "set_mode", {"mode": "off"})
         del loop
     finally:
-        with contextlib.suppress(Exception):
-            driver.disable()
-        with contextlib.suppress(Exception):
-            driver.close()
+        release_driver(driver)
         segment.close()
     return law
 
@@ -381,6 +376,22 @@ def group_main(settings: GroupConfig, ctl: Connection) -> None:
 
 
 # --- the app side --------------------------------------------------------------------------
+def reaped(proc: Any, timeout_s: float) -> bool:
+    """Wait up to ``timeout_s`` until ``proc`` has exited *and* been reaped.
+
+    ``join`` returns as soon as the child's sentinel closes, which can be a moment before
+    the exit status is collectable; ``is_alive`` then still says True. Poll the exit code
+    until it is there.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        proc.join(max(0.0, min(0.05, deadline - time.monotonic())))
+        if proc.exitcode is not None:
+            return True
+        if time.monotonic() >= deadline:
+            return False
+
+
 class HostedProcess:
     """A unit's membership of a group, seen as its worker process by the unit's handle.
 
@@ -541,9 +552,7 @@ class WorkerGroup:
                     member = self._members.pop(msg[1], None)
                 if member is not None:
                     member._end(msg[2])
-        deadline = time.monotonic() + 5.0
-        while proc.exitcode is None and time.monotonic() < deadline:
-            proc.join(0.05)
+        reaped(proc, 5.0)
         if not self._ready.done():
             self._ready.set_exception(
                 RuntimeStartError(f"{self.name}: group exited with code {proc.exitcode}")

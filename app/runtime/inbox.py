@@ -61,6 +61,8 @@ class CommandInbox:
 
         Raises EOFError once the app's end is closed.
         """
+        if timeout_s <= 0 and self._q.empty():
+            return EMPTY  # the common case of every tick, without raising queue.Empty
         try:
             data = self._q.get(timeout=timeout_s) if timeout_s > 0 else self._q.get_nowait()
         except queue.Empty:

@@ -142,6 +142,8 @@ class LawPreparer:
 
     def finished(self) -> PreparedLaw | None:
         """The finished preparation, if there is one (never waits)."""
+        if self._done.empty():
+            return None  # every tick asks: no queue.Empty raised for the common answer
         try:
             done = self._done.get_nowait()
         except queue.Empty:

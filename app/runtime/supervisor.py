@@ -35,6 +35,7 @@ import numpy as np
 
 from app.runtime import layout as L
 from app.runtime.group import GroupConfig, WorkerGroup
+from app.runtime.group import reaped as _reaped
 from app.runtime.protocol import (
     MAX_COMMAND_BYTES,
     ExperimentRecord,
@@ -122,22 +123,6 @@ class ExperimentHandle:
 
     def result(self, timeout_s: float | None = None) -> ExperimentRecord:
         return self._future.result(timeout_s)
-
-
-def _reaped(proc: Any, timeout_s: float) -> bool:
-    """Wait up to ``timeout_s`` until ``proc`` has exited *and* been reaped.
-
-    ``join`` returns as soon as the child's sentinel closes, which can be a moment before
-    the exit status is collectable; ``is_alive`` then still says True. Poll the exit code
-    until it is there.
-    """
-    deadline = time.monotonic() + timeout_s
-    while True:
-        proc.join(max(0.0, min(0.05, deadline - time.monotonic())))
-        if proc.exitcode is not None:
-            return True
-        if time.monotonic() >= deadline:
-            return False
 
 
 class UnitRuntime:

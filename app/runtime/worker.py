@@ -123,6 +123,14 @@ def _gc_counter(hdr: memoryview) -> Any:
     return count
 
 
+def release_driver(driver: ThrottleDriver) -> None:
+    """Motor off, then close the driver (neither may keep the other from running)."""
+    with contextlib.suppress(Exception):
+        driver.disable()
+    with contextlib.suppress(Exception):
+        driver.close()
+
+
 class UnitRefused(Exception):
     """A unit that cannot run: its driver, law or limp-home self-test refused it."""
 
@@ -238,10 +246,7 @@ def worker_main(
         hdr[L.H_STATE] = L.STATE_STOPPED
     finally:
         for driver in opened:
-            with contextlib.suppress(Exception):
-                driver.disable()
-            with contextlib.suppress(Exception):
-                driver.close()
+            release_driver(driver)
         sender.close()
         del hdr
         segment.close()

@@ -208,11 +208,15 @@ def test_a_stall_of_the_group_is_an_overrun_of_every_member(
 
 # --- a real group process (realtime pacing) ----------------------------------------------
 def _config(seed: int) -> RuntimeConfig:
+    # the machine's load must not fault a unit here (this checks isolation, not timing):
+    # a lenient watchdog and overrun limit, so only the injected fault latches
     return RuntimeConfig(
         driver=DriverSpec("simulated", {"seed": seed}),
         pacing="realtime",
         ring_capacity=1 << 14,
         cpu=max(os.sched_getaffinity(0)),
+        watchdog_limit_s=2.0,
+        max_consecutive_overruns=10_000,
     )
 
 
@@ -243,7 +247,9 @@ def test_a_group_of_units_in_realtime_fault_stop_and_crash() -> None:
         # one unit faults: its motor goes off, the others keep their setpoints and modes
         units[0].request("inject", method="inject_sensor_fault", args=[1, "open"])
         _wait_for(lambda: units[0].health().faults)
-        assert units[0].status()["mode"] == "off"
+        faulted = units[0].status()
+        assert faulted["mode"] == "off" and faulted["fault_names"] != []
+        assert {"SENSOR_RANGE", "PLAUSIBILITY"} & set(faulted["fault_names"])
         for i in (1, 2):
             status = units[i].status()
             assert status["mode"] == "voltage" and status["faults"] == 0
