@@ -595,8 +595,11 @@ def run_units(counts: list[int], duration_s: float) -> dict[int, list[UnitRow]]:
             print(row.line())
         if n > 1:
             spacing = (rows[-2].p50_s - rows[0].p50_s) / (n - 1)
+            fits = max(1, int(LATENESS_TARGET_S // spacing)) if spacing > 0 else n
             print(f"  a unit's share of the group's tick (median lateness of the last unit "
-                  f"minus the first's, over {n - 1}): {spacing * 1e6:.1f} µs")  # fmt: skip
+                  f"minus the first's, over {n - 1}): {spacing * 1e6:.1f} µs; at this share "
+                  f"the {LATENESS_TARGET_S * 1e6:.0f} µs target allows {fits} unit(s) per "
+                  "core")  # fmt: skip
     print("\nsummary (all units):")
     print(f"{'N':>4} {'p50 µs':>8} {'p99 µs':>8} {'max µs':>8} {'overruns':>8} {'run':>4}")
     for n, rows in out.items():
