@@ -567,7 +567,7 @@ def measure_units(n: int, duration_s: float) -> list[UnitRow]:
             total,
             max(r.overruns for r in rows),
             max(r.longest_run for r in rows),
-            ", ".join(sorted({r.faults for r in rows if r.faults})),
+            ", ".join(sorted({name for r in rows if r.faults for name in r.faults.split(", ")})),
         )
     )
     return rows
