@@ -1,9 +1,10 @@
 """App side of a unit's runtime: the :class:`UnitRuntime` handle and its watchdog.
 
 The handle owns the shared-memory segment (it outlives worker restarts, so sequence
-numbers keep increasing), starts the worker with ``spawn``, sends commands with request
-ids and waits for their replies, and reports a crashed worker with its exit code. The
-app never goes down with a worker.
+numbers keep increasing), starts the worker (``spawn``; in realtime pacing it joins a
+worker group instead, :mod:`app.runtime.group`), sends commands with request ids and
+waits for their replies, and reports a crashed worker with its exit code. The app never
+goes down with a worker.
 
 The watchdog is a thread in the app process. If the worker's heartbeat does not advance
 for ``watchdog_limit_s`` (realtime pacing only), it puts the unit in the safe state
@@ -126,7 +127,8 @@ class ExperimentHandle:
 
 
 class UnitRuntime:
-    """Supervises one unit's worker process.
+    """Supervises one unit's loop: in realtime pacing a member of a worker group
+    (:mod:`app.runtime.group`), in lockstep a worker process of its own.
 
     Parameters
     ----------
