@@ -123,6 +123,8 @@ class JobKind:
         fresh lockstep simulator of the unit) or ``none`` (computation only)
     keeps_on_cancel : a cancel asks ``run`` to finish (it polls ``job.cancelled`` and
         returns its outcome, e.g. a recording's "stop"): the run is ``done``, not cancelled
+    concurrent : it runs beside the unit's other jobs, not in their one slot per unit (it
+        only reads the unit, e.g. its telemetry ring); still one of its kind per unit
     """
 
     name: str
@@ -132,6 +134,7 @@ class JobKind:
     prepare: Callable[[AppContext, UnitInfo, Any], None] | None = None
     target: str = "none"
     keeps_on_cancel: bool = False
+    concurrent: bool = False
 
 
 _REGISTRY: dict[str, JobKind] = {}

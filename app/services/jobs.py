@@ -3,7 +3,8 @@
 ``start`` validates the kind and its inputs (422 naming ``kind`` or ``inputs.<field>``),
 runs the kind's ``prepare`` check (409 not connected / not simulated, 422 a referenced run
 that does not fit) and queues a run row — the store's one-active-run-per-unit rule makes
-a second job on a busy unit a 409 naming the running one. A daemon thread per job then
+a second job on a busy unit a 409 naming the running one (a concurrent kind, the
+recording, runs beside it; a second one of its kind is the 409). A daemon thread per job then
 moves the row to running, calls the kind's ``run`` (never on the event loop), writes
 progress to the row, saves the trace as MDF4 in ``<data dir>/traces`` and finishes the
 row done (metrics, result fragment, trace path), failed (the error) or cancelled.
@@ -86,7 +87,7 @@ class JobRunner:
         with self.ctx.store.session() as session:
             row = units.get_unit(session, unit_id)
             unit = UnitInfo(row.id, row.serial, row.connection_kind, dict(row.connection_settings))
-            busy = runs.active_run(session, unit_id)
+            busy = runs.active_run(session, unit_id, kind=kind.name, concurrent=kind.concurrent)
         if busy is not None:
             from app.store import Conflict
 
@@ -100,7 +101,9 @@ class JobRunner:
             self.ctx.live.check_ready(unit_id)  # a latched fault refuses the job up front
         stored_inputs = parsed.model_dump(mode="json")
         with self.ctx.store.transaction() as session:
-            run = runs.create_run(session, actor, unit_id, kind.name, stored_inputs)
+            run = runs.create_run(
+                session, actor, unit_id, kind.name, stored_inputs, concurrent=kind.concurrent
+            )
             out = records.run(run)
         event = threading.Event()
         thread = threading.Thread(

@@ -20,6 +20,7 @@ from sqlalchemy import (
     String,
     Text,
     UniqueConstraint,
+    false,
     text,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
@@ -30,6 +31,7 @@ CONNECTION_KINDS = ("simulated", "can", "simulated-can")
 SET_STATUSES = ("draft", "proposed", "approved", "rejected", "superseded")
 RUN_STATUSES = ("queued", "running", "done", "failed", "cancelled")
 ACTIVE_RUN_STATUSES = ("queued", "running")
+_ACTIVE = "status IN ('queued', 'running')"
 ROLES = ("operator", "engineer", "admin")
 
 
@@ -159,18 +161,29 @@ class ExperimentRun(Base):
         CheckConstraint(
             "progress_percent >= 0 AND progress_percent <= 100", name="ck_experiment_run_progress"
         ),
+        # one active exclusive run per unit; a concurrent kind once per unit beside it
         Index(
             "uq_experiment_run_one_active",
             "unit_id",
             unique=True,
-            sqlite_where=text("status IN ('queued', 'running')"),
-            postgresql_where=text("status IN ('queued', 'running')"),
+            sqlite_where=text(f"{_ACTIVE} AND NOT concurrent"),
+            postgresql_where=text(f"{_ACTIVE} AND NOT concurrent"),
+        ),
+        Index(
+            "uq_experiment_run_one_concurrent_per_kind",
+            "unit_id",
+            "kind",
+            unique=True,
+            sqlite_where=text(f"{_ACTIVE} AND concurrent"),
+            postgresql_where=text(f"{_ACTIVE} AND concurrent"),
         ),
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     unit_id: Mapped[int] = mapped_column(ForeignKey("unit.id", ondelete="RESTRICT"), index=True)
     kind: Mapped[str] = mapped_column(String(64))
+    #: runs beside the unit's other jobs (it only reads the unit's telemetry, e.g. a recording)
+    concurrent: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
     inputs: Mapped[dict[str, Any]] = mapped_column(JsonType, default=dict)
     status: Mapped[str] = mapped_column(String(16))
     progress_percent: Mapped[float] = mapped_column(Float, default=0.0)

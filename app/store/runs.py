@@ -2,7 +2,9 @@
 
 Life cycle: queued → running → done | failed; queued or running → cancelled. At most one
 queued-or-running run per unit (a unique partial index makes this atomic); a second one is
-a Conflict naming the active run. ``result`` is a content fragment (SPEC §7 sections) that
+a Conflict naming the active run. A ``concurrent`` run (one that only reads the unit, like
+a recording) runs beside it instead, at most one of its kind per unit (a second index).
+``result`` is a content fragment (SPEC §7 sections) that
 :func:`app.store.paramsets.create_from_run` lays over the unit's approved set.
 """
 
@@ -37,28 +39,51 @@ def _json_object(value: Any, field: str) -> dict[str, Any]:
     return dict(value)
 
 
-def active_run(session: Session, unit_id: int) -> ExperimentRun | None:
-    """The unit's queued or running run, if any."""
+def active_run(
+    session: Session, unit_id: int, *, kind: str | None = None, concurrent: bool = False
+) -> ExperimentRun | None:
+    """The unit's queued or running run a new run would clash with, if any.
+
+    For an exclusive run (the default) that is the unit's active exclusive run; for a
+    ``concurrent`` one (it runs beside the others) the unit's active concurrent run of the
+    same ``kind``.
+    """
     query = select(ExperimentRun).where(
-        ExperimentRun.unit_id == unit_id, ExperimentRun.status.in_(ACTIVE_RUN_STATUSES)
+        ExperimentRun.unit_id == unit_id,
+        ExperimentRun.status.in_(ACTIVE_RUN_STATUSES),
+        ExperimentRun.concurrent.is_(concurrent),
     )
+    if concurrent:
+        query = query.where(ExperimentRun.kind == kind)
     return session.scalars(query).first()
 
 
 def create_run(
-    session: Session, actor: Actor, unit_id: int, kind: str, inputs: dict[str, Any] | None = None
+    session: Session,
+    actor: Actor,
+    unit_id: int,
+    kind: str,
+    inputs: dict[str, Any] | None = None,
+    *,
+    concurrent: bool = False,
 ) -> ExperimentRun:
-    """Queue a run (operator or higher); Conflict if the unit already has an active run."""
+    """Queue a run (operator or higher); Conflict if it clashes with an active run.
+
+    An exclusive run clashes with the unit's active exclusive run; a ``concurrent`` one
+    (it only reads the unit, e.g. a recording) runs beside those and clashes only with an
+    active concurrent run of its own kind.
+    """
     require(actor, "run.create")
     get_unit(session, unit_id)
     if not isinstance(kind, str) or not 1 <= len(kind) <= 64:
         raise ValidationError("kind", f"must be 1-64 characters, got {kind!r}")
-    busy = active_run(session, unit_id)
+    busy = active_run(session, unit_id, kind=kind, concurrent=concurrent)
     if busy is not None:
         raise Conflict(f"unit {unit_id} already has run {busy.id} ({busy.kind}) {busy.status}")
     run = ExperimentRun(
         unit_id=unit_id,
         kind=kind,
+        concurrent=concurrent,
         inputs=_json_object(inputs, "inputs"),
         status="queued",
         progress_percent=0.0,

@@ -139,4 +139,5 @@ KIND = JobKind(
     prepare=_prepare,
     target="runtime",
     keeps_on_cancel=True,
+    concurrent=True,
 )

@@ -104,3 +104,46 @@ def test_recording_in_lockstep_stops_at_its_duration(lapi: Api, tmp_path) -> Non
         assert len(mdf.get("sensor1_deg").samples) == 250
     assert len(columns["t_s"]) == 250 and run["metrics"]["samples"] == 250
     np.testing.assert_allclose(columns["t_s"], np.arange(250) * 1e-3)
+
+
+def test_a_recording_runs_beside_a_step_job_and_records_it(api: Api, tmp_path) -> None:
+    unit_id = register_unit(api)
+    base = f"/api/units/{unit_id}"
+    assert api.client.post(f"{base}/connect", headers=api.operator).status_code == 200
+    try:
+        rec = start(api, unit_id, "recording", label="while stepping")
+        assert rec.status_code == 202, rec.text
+        rec_id = rec.json()["id"]
+        # at most one recording per unit
+        again = start(api, unit_id, "recording")
+        assert again.status_code == 409, again.text
+        assert f"job {rec_id} (recording)" in again.json()["detail"]
+        # the recording does not hold the unit's job slot: a step runs beside it
+        step = start(api, unit_id, "step", from_deg=20, to_deg=30)
+        assert step.status_code == 202, step.text
+        step_id = step.json()["id"]
+        # ...which does: a second exclusive job is refused, naming the step, not the recording
+        other = start(api, unit_id, "step", from_deg=30, to_deg=20)
+        assert other.status_code == 409 and f"job {step_id} (step)" in other.json()["detail"]
+        stepped = wait(api, step_id)
+        assert stepped["status"] == "done", stepped["error"]
+        running = api.client.get(f"/api/jobs/{rec_id}", headers=api.operator).json()
+        assert running["status"] == "running", running
+        time.sleep(0.1)
+        stopped = api.client.post(f"/api/jobs/{rec_id}/cancel", headers=api.operator)
+        assert stopped.status_code == 200, stopped.text
+        run = wait(api, rec_id)
+    finally:
+        api.client.post(f"{base}/disconnect", headers=api.operator)
+    assert run["status"] == "done" and run["has_trace"], run
+    assert run["metrics"]["lost"] == 0
+    _, columns = _download(api, rec_id, tmp_path)
+    ref = columns["reference_deg"]
+    # the step's reference, played inside the loop while the recorder read the ring: its
+    # settle at 20° (600 ms) then its 30° window (400 ms), in that order
+    at20 = np.flatnonzero(ref == 20.0)
+    at30 = np.flatnonzero(ref == 30.0)
+    assert len(at20) >= 590 and len(at30) >= 390, (len(at20), len(at30))
+    assert at20[-1] < at30[0]
+    # and the plate followed it: it reached near 30° in the recorded sensor
+    assert np.nanmax(columns["sensor1_deg"][at30]) > 28.0

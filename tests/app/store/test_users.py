@@ -154,3 +154,37 @@ def test_one_active_run_is_enforced_by_the_database(
                 )
             )
         s.flush()
+
+
+def test_a_concurrent_run_runs_beside_the_exclusive_one_once_per_kind(
+    store: Store, people: People, unit_id: int
+) -> None:
+    with store.transaction() as s:
+        step = runs.create_run(s, people.operator, unit_id, "step", {"to_deg": 30.0})
+        rec = runs.create_run(s, people.operator, unit_id, "recording", concurrent=True)
+        assert rec.concurrent and not step.concurrent
+        with pytest.raises(Conflict, match=f"run {rec.id} \\(recording\\)"):
+            runs.create_run(s, people.operator, unit_id, "recording", concurrent=True)
+        with pytest.raises(Conflict, match=f"run {step.id} \\(step\\)"):
+            runs.create_run(s, people.operator, unit_id, "battery")
+        assert runs.active_run(s, unit_id) is step
+        runs.cancel_run(s, people.operator, step.id)
+        assert runs.active_run(s, unit_id) is None  # the recording holds no slot
+        assert runs.active_run(s, unit_id, kind="recording", concurrent=True) is rec
+
+
+def test_one_concurrent_run_per_kind_is_enforced_by_the_database(
+    store: Store, people: People, unit_id: int
+) -> None:
+    from app.store.models import ExperimentRun
+
+    def row(kind: str, concurrent: bool) -> ExperimentRun:
+        return ExperimentRun(unit_id=unit_id, kind=kind, concurrent=concurrent, inputs={},
+                             status="running", progress_percent=0.0)  # fmt: skip
+
+    with store.transaction() as s:  # beside an exclusive run: allowed
+        s.add_all([row("step", False), row("recording", True)])
+        s.flush()
+    with pytest.raises(Conflict), store.transaction() as s:  # bypassing the service check
+        s.add(row("recording", True))
+        s.flush()
