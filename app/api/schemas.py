@@ -328,6 +328,7 @@ class UnitStatusOut(BaseModel):
     mode: str | None = None
     faults: list[str] = Field(default_factory=list)
     fault_message: str | None = None
+    fault_at: datetime | None = Field(default=None, description="when the first fault latched")
     reference_deg: float | None = None
     voltage_v: float | None = None
     has_law: bool = False

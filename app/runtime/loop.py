@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -146,6 +147,8 @@ class UnitLoop:
         self.reference_deg = _NAN
         self.faults = 0
         self.fault_message: str | None = None
+        #: wall-clock time [s since the epoch] the first latched fault latched (for the banner)
+        self.fault_wall_time_s: float | None = None
         #: counts the laws installed by set_law (the state report tells laws apart by it)
         self.law_version = 0
         self.decimation = config.decimation
@@ -319,6 +322,7 @@ class UnitLoop:
         self._hdr[L.H_FAULTS] = self.faults
         if self.fault_message is None:
             self.fault_message = message
+            self.fault_wall_time_s = time.time()
         if self.mode == Mode.EXPERIMENT:
             self._finish_experiment(f"fault: {message}")
         self._set_mode(Mode.OFF)
@@ -476,6 +480,7 @@ class UnitLoop:
                 reset()
             self.faults = 0
             self.fault_message = None
+            self.fault_wall_time_s = None
             self._fault_ticks = 0
             self.safety.reset()
             self._hdr[L.H_FAULTS] = 0
@@ -540,6 +545,7 @@ class UnitLoop:
             "faults": self.faults,
             "fault_names": [f.name for f in RuntimeFault if f and self.faults & f],
             "fault_message": self.fault_message,
+            "fault_wall_time_s": self.fault_wall_time_s,
             "assumed_faults": [
                 f.name for f in RuntimeFault if f and runtime_fault_bits(self.safety.assumed) & f
             ],

@@ -99,6 +99,8 @@ class UnitStatus:
     mode: str | None = None
     faults: list[str] = field(default_factory=list)
     fault_message: str | None = None
+    #: when the first latched fault latched
+    fault_at: datetime | None = None
     reference_deg: float | None = None
     voltage_v: float | None = None
     has_law: bool = False
@@ -326,6 +328,8 @@ class RuntimeManager:
             out.mode = state["mode"]
             out.faults = list(state["fault_names"])
             out.fault_message = state["fault_message"]
+            if state.get("fault_wall_time_s") is not None:
+                out.fault_at = datetime.fromtimestamp(state["fault_wall_time_s"], tz=UTC)
             out.reference_deg = state["reference_deg"]
             out.voltage_v = state["voltage_v"]
             out.has_law = bool(state["has_law"])

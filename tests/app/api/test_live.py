@@ -134,7 +134,9 @@ def test_an_overrun_fault_says_when_and_why_the_loop_stalled(api: Api) -> None:
             status = api.client.get(f"{base}/status", headers=api.operator).json()
         assert {"OVERRUN", "WATCHDOG"} & set(status["faults"]), status
         assert "ms late" in status["last_stall"] and status["last_stall_at"] is not None
+        if status["responding"] and status["fault_message"]:  # the loop's own latch: its time
+            assert status["fault_at"] is not None
         reset = api.client.post(f"{base}/reset-fault", headers=api.operator).json()
-        assert reset["faults"] == [] and reset["last_stall"] is None
+        assert reset["faults"] == [] and reset["last_stall"] is None and reset["fault_at"] is None
     finally:
         api.client.post(f"{base}/disconnect", headers=api.operator)

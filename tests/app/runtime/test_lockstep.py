@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -127,6 +129,7 @@ def test_exception_in_the_law_turns_the_motor_off_and_latches() -> None:
         st = rt.status()
         assert st["mode"] == "off" and st["faults"] == RuntimeFault.EXCEPTION
         assert "ZeroDivisionError" in st["fault_message"] and not st["driver_enabled"]
+        assert abs(st["fault_wall_time_s"] - time.time()) < 60  # when it latched, for the banner
         recs, _, _ = rt.reader().read_since(0)
         assert np.all(recs["mode"][:50] == Mode.CLOSED_LOOP)
         assert np.all(recs["mode"][50:] == Mode.OFF) and np.all(recs["applied_v"][50:] == 0.0)
@@ -140,6 +143,7 @@ def test_exception_in_the_law_turns_the_motor_off_and_latches() -> None:
             rt.set_mode("voltage")
         assert rt.health().faults == RuntimeFault.EXCEPTION and rt.faulted
         rt.reset_fault()
+        assert rt.status()["fault_wall_time_s"] is None
         rt.set_mode("voltage")
         assert rt.health().faults == RuntimeFault.NONE
         assert any(kind == "fault" for kind, _ in events)
