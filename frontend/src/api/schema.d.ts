@@ -1685,6 +1685,11 @@ export interface components {
             connected: boolean;
             /** Crash */
             crash?: string | null;
+            /**
+             * Fault At
+             * @description when the first fault latched
+             */
+            fault_at?: string | null;
             /** Fault Message */
             fault_message?: string | null;
             /** Faults */

@@ -6,6 +6,7 @@ import { Plot } from "../components/Plot";
 import { Card, ErrorNote, RoleButton } from "../components/ui";
 import { View3D } from "../components/View3D";
 import { Recorder } from "../components/Recorder";
+import { FaultBanner } from "../components/FaultBanner";
 import { Defined } from "../components/Defined";
 import { minMaxDecimate } from "../lib/decimate";
 import { ColumnRing } from "../lib/ring";
@@ -213,64 +214,6 @@ export function LivePage({ unit }: { unit: Unit | null }) {
     </div>
   );
 }
-
-function FaultBanner({ unitId, status, onChange }: { unitId: number; status: UnitStatus; onChange(s: UnitStatus): void }) {
-  const [error, setError] = useState<string | null>(null);
-  async function reset() {
-    try {
-      onChange(await must(api.POST("/api/units/{unit_id}/reset-fault", { params: { path: { unit_id: unitId } } })));
-      setError(null);
-    } catch (e) {
-      setError((e as Error).message);
-    }
-  }
-  const faults = status.faults ?? [];
-  return (
-    <div className="banner" role="alert" data-testid="fault-banner">
-      <b>Fault latched: {faults.join(", ")}</b>
-      {status.fault_message && <span> — {status.fault_message}</span>}
-      <span className="muted"> (motor off; the springs hold the plate at limp-home)</span>
-      <ul className="small" data-testid="fault-explained">
-        {faults.map((f) => {
-          const e = FAULTS[f];
-          return (
-            <li key={f}>
-              <b>{f.toLowerCase().replace(/_/g, " ")}</b>: {e ? `${e.what}. What to do: ${e.todo}` : "see the server log"}
-            </li>
-          );
-        })}
-        {status.last_stall && (
-          <li data-testid="fault-stall" className="one-line" title={status.last_stall}>
-            the loop's last stall{status.last_stall_at ? ` at ${new Date(status.last_stall_at).toLocaleTimeString()}` : ""}: {status.last_stall}
-          </li>
-        )}
-      </ul>
-      <RoleButton action="run.create" onClick={reset} data-testid="reset-fault">
-        Reset fault
-      </RoleButton>
-      <ErrorNote error={error} />
-    </div>
-  );
-}
-
-/** What each latched fault means (SPEC §6) and what the operator does about it. */
-const FAULTS: Record<string, { what: string; todo: string }> = {
-  OVERRUN: {
-    what: "the 1 ms loop missed more than 3 deadlines in a row (the machine was busy)",
-    todo: "reduce the load on this machine (hide the 3D view, stop other jobs), then reset",
-  },
-  WATCHDOG: {
-    what: "the loop's heartbeat stalled for more than 5 ms and the watchdog switched the motor off",
-    todo: "as for an overrun: free the CPU, then reset; if it repeats, reconnect the unit",
-  },
-  EXCEPTION: { what: "the control law or the driver raised an error in the loop", todo: "read the message, fix the set or the connection, then reset" },
-  DRIVER_FAULT: { what: "the driver reported a fault for longer than the debounce time", todo: "check the unit and its wiring, then reset" },
-  PLAUSIBILITY: { what: "the two position sensors disagree by more than 5 % of the range", todo: "check both sensors and the sensor calibration, then reset" },
-  SENSOR_RANGE: { what: "a position sensor reads outside its range", todo: "check the sensor supply and connector, then reset" },
-  JAM: { what: "in closed loop the plate stayed more than 10 % away from the reference for over 1 s", todo: "check the plate moves freely (no obstruction), then reset" },
-  BUS: { what: "the bus reported a CRC error, a counter jump or a timeout", todo: "check the CAN connection and termination, then reset" },
-  LIMIT: { what: "a reference or a commanded voltage was beyond its limit", todo: "correct the reference or the set's limits, then reset" },
-};
 
 function Controls({ unitId, status, onStatus }: { unitId: number; status: UnitStatus | null; onStatus(s: UnitStatus): void }) {
   const [reference, setReference] = useState("20");
