@@ -3,6 +3,8 @@ import { api, must, rawJson, type Run, type Unit } from "../api/client";
 import { Card, ErrorNote, NotAvailable, Progress, RoleButton } from "./ui";
 import { checkBounded, checkComment, type Checked } from "../lib/validate";
 import { labelOf } from "../lib/labels";
+import { findTerm } from "../lib/glossary";
+import { Defined } from "./Defined";
 
 export interface JobKind {
   name: string;
@@ -373,17 +375,52 @@ export function JobPanel({
   );
 }
 
-/** Key/value rendering of a JSON object (nested one level), for metrics. */
-export function KeyValues({ data, testId }: { data: Record<string, unknown> | null | undefined; testId?: string }) {
+const isObject = (v: unknown): v is Record<string, unknown> => typeof v === "object" && v !== null && !Array.isArray(v);
+
+/** A metric's value as text: numbers to 5 significant digits, flags as yes/no, short lists inline. */
+export function metricText(v: unknown): string {
+  if (typeof v === "number") return Number(v.toPrecision(5)).toString();
+  if (typeof v === "boolean") return v ? "yes" : "no";
+  if (v === null || v === undefined) return "—";
+  if (Array.isArray(v) && v.every((x) => typeof x !== "object" || x === null)) {
+    return v.length <= 8 ? v.map(metricText).join(", ") : `${v.length} values`; // e.g. sides: "below …, above …"
+  }
+  if (typeof v === "string") return /^[a-z][a-z0-9_]*$/.test(v) ? labelOf(v) : v; // identifiers in words
+  return JSON.stringify(v);
+}
+
+/**
+ * A JSON object's entries as a table: each name with its human label and unit and its
+ * definition as a tooltip (the glossary), nested objects and lists of objects as nested
+ * tables (up to `depth` levels). A name the glossary lacks is marked `data-undefined` (the
+ * e2e test finds none on any page).
+ */
+export function KeyValues({ data, testId, depth = 2 }: { data: Record<string, unknown> | null | undefined; testId?: string; depth?: number }) {
   if (!data) return null;
-  const fmt = (v: unknown) => (typeof v === "number" ? Number(v.toPrecision(5)).toString() : typeof v === "object" ? JSON.stringify(v) : String(v));
+  const cell = (v: unknown): ReactNode => {
+    if (depth > 0 && isObject(v)) return <KeyValues data={v} depth={depth - 1} />;
+    if (depth > 0 && Array.isArray(v) && v.length > 0 && v.every(isObject)) {
+      return v.length <= 12 ? v.map((x, i) => <KeyValues key={i} data={x} depth={depth - 1} />) : `${v.length} entries`;
+    }
+    return metricText(v);
+  };
   return (
     <table className="kv small" data-testid={testId}>
       <tbody>
         {Object.entries(data).map(([k, v]) => (
-          <tr key={k}><th title={k}>{labelOf(k)}</th><td className="clip">{fmt(v)}</td></tr>
+          <tr key={k}>
+            <th><MetricName name={k} /></th>
+            <td className="clip">{cell(v)}</td>
+          </tr>
         ))}
       </tbody>
     </table>
   );
+}
+
+/** A metric's name: the glossary's label and unit with its definition, else a readable form marked undefined. */
+export function MetricName({ name }: { name: string }) {
+  const t = findTerm(name);
+  if (t) return <Defined name={name} />;
+  return <span data-undefined={name} title={name}>{labelOf(name)}</span>;
 }

@@ -23,6 +23,10 @@ function specItems(): string[] {
 
 // the unit a name's suffix implies (SPEC §1: names carry their unit)
 const SUFFIX_UNITS: [RegExp, string[]][] = [
+  [/_deg_per_v$/, ["°/V"]],
+  [/_rad_s$/, ["rad/s"]],
+  [/_nm_per_a$/, ["N·m/A"]],
+  [/_per_k$/, ["1/K"]],
   [/_deg$/, ["°"]],
   [/_v$/, ["V"]],
   [/_a$/, ["A"]],

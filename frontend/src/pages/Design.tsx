@@ -10,6 +10,7 @@ import {
 import { LoopCharts, type LoopResponse, type Margins } from "../components/ResultPlots";
 import { ErrorNote } from "../components/ui";
 import { Defined } from "../components/Defined";
+import { BatteryGroups } from "../components/BatteryGroups";
 import { BATTERY_METRICS } from "../lib/glossary";
 import { parseNumericCsv } from "../lib/csv";
 import { specSummary, stepTimeLimitS, type StepSpec } from "../lib/envelope";
@@ -124,9 +125,11 @@ function BatteryResult({ run }: { run: Run }) {
   const battery = ((run.result as any)?.evidence?.battery ?? null) as { steps?: BatteryStep[] } | null;
   const steps = battery?.steps ?? [];
   const { spec, error } = useStepSpec();
+  const { groups_passed: groups, ...metrics } = (run.metrics ?? {}) as Record<string, unknown>;
   return (
     <div data-testid="battery-result">
-      <KeyValues data={run.metrics} />
+      <KeyValues data={metrics} />
+      <BatteryGroups groupsPassed={groups as Record<string, unknown> | undefined} steps={steps} />
       {spec ? <p className="muted small">{specSummary(spec)}</p> : <ErrorNote error={error} />}
       {spec && steps.length > 0 && <BatteryTable spec={spec} steps={steps} />}
       {spec && steps.length > 0 && <BatteryEnvelopes spec={spec} run={run} steps={steps} />}
