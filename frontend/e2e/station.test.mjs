@@ -237,27 +237,62 @@ test("station workflow: commission, propose from a run, second-engineer review, 
     }
   });
 
-  await t.test("the recorder saves a second of the live view; its trace downloads as MDF4 and CSV", async () => {
+  await t.test("the recorder records a step job that runs beside it; its trace downloads as MDF4 and CSV", async () => {
+    const engineer = await apiAs(backend.url, backend.users.engineer);
     await page.getByTestId("record-start").click();
     await page.getByTestId("record-state").waitFor();
-    await page.waitForTimeout(1000);
+    // the recording holds no job slot: a step job starts on the same unit while it records
+    const stepJob = async () => {
+      const started = await engineer("POST", `/api/units/${unitId}/jobs`, { kind: "step", inputs: { from_deg: 20, to_deg: 30 } });
+      assert.equal(started.status, 202, JSON.stringify(started.data));
+      let job = started.data;
+      await until("the step job to finish", async () => {
+        job = (await engineer("GET", `/api/jobs/${job.id}`)).data;
+        return !["queued", "running"].includes(job.status);
+      }, 30000);
+      return job;
+    };
+    let job = await stepJob();
+    if (job.status !== "done" && /fault/.test(job.error ?? "")) { // a stall on this shared machine: reset, once
+      console.log(`step job stopped by a fault: ${job.error}`);
+      await engineer("POST", `/api/units/${unitId}/reset-fault`);
+      await engineer("POST", `/api/units/${unitId}/mode`, { mode: "closed_loop" });
+      job = await stepJob();
+    }
+    assert.equal(job.status, "done", job.error ?? "");
+    await screenshot("live-recording-beside-step");
     await page.getByTestId("record-stop").click();
     await page.getByTestId("record-mdf4").waitFor({ timeout: 20000 });
     await page.getByTestId("record-csv").waitFor();
     const saved = await page.getByTestId("record-saved").textContent();
     const samples = Number(/(\d+) samples/.exec(saved)?.[1]);
-    assert.ok(samples > 500, saved); // about a second of a 1 ms loop
+    assert.ok(samples > 1000, saved); // the step's 1 s at least, of a 1 ms loop
     const [csv] = await Promise.all([page.waitForEvent("download"), page.getByTestId("record-csv").click()]);
-    const text = await readFile(await csv.path(), "utf8");
-    assert.equal(text.trim().split("\n").length, samples + 1); // the header and every sample
+    const lines = (await readFile(await csv.path(), "utf8")).trim().split("\n");
+    assert.equal(lines.length, samples + 1); // the header and every sample
+    const col = lines[0].split(",").indexOf("reference_deg");
+    const ref = lines.slice(1).map((l) => Number(l.split(",")[col]));
+    const first20 = ref.indexOf(20);
+    const last30 = ref.lastIndexOf(30);
+    assert.ok(first20 >= 0 && last30 > first20, "the recording holds the step's 20° settle, then its 30° window");
+    assert.ok(ref.filter((r) => r === 30).length >= 390, "the step's whole 400 ms window at 30°");
     await screenshot("live-recorded");
   });
 
-  await t.test("a latched fault says what, when, why and what to do; its errors clear on reset", async (st) => {
-    if (!(await page.getByTestId("fault-banner").isVisible())) return st.skip("no fault latched");
+  await t.test("a latched fault says what, when, why and what to do; its errors clear on reset", async () => {
+    if (!(await page.getByTestId("fault-banner").isVisible())) {
+      // no stall so far: make one, as a busy machine would (the worker stopped for 50 ms)
+      const { pid } = (await admin("GET", `/api/units/${unitId}/status`)).data;
+      process.kill(pid, "SIGSTOP");
+      await new Promise((r) => setTimeout(r, 50));
+      process.kill(pid, "SIGCONT");
+      await page.getByTestId("fault-banner").waitFor({ timeout: 10000 });
+      await until("the stall's cause", async () => page.getByTestId("fault-stall").isVisible(), 10000);
+    }
     const banner = await page.getByTestId("fault-banner").textContent();
     assert.match(banner, /What to do:/);
     assert.match(await page.getByTestId("fault-stall").textContent(), /ms late, \w+/); // the stall's cause
+    assert.match(await page.getByTestId("fault-when").textContent(), /^at .*ago\)$/); // when it latched
     await page.getByTestId("mode-closed_loop").click(); // refused while latched: a 409 at the control
     await page.locator(".error", { hasText: "fault latched" }).first().waitFor();
     await screenshot("live-fault-explained");
@@ -305,6 +340,11 @@ test("station workflow: commission, propose from a run, second-engineer review, 
         await page.waitForTimeout(900);
         const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
         assert.ok(overflow <= 1, `${name} at ${w}×${h} is ${overflow}px wider than the screen`);
+        // every metric name, diff row and plot legend entry has a glossary definition
+        const undefinedNames = await page.locator("[data-undefined]").evaluateAll((els) => els.map((e) => e.getAttribute("data-undefined")));
+        assert.deepEqual(undefinedNames, [], `${name}: names without a definition`);
+        const bare = await page.locator(".u-legend .u-series:not([title])").count();
+        assert.equal(bare, 0, `${name}: plot legend entries without a tooltip`);
         await screenshot(`${w}x${h}-${name}`);
       }
     }

@@ -1,6 +1,17 @@
 import { useEffect, useRef } from "react";
 import uPlot, { type AlignedData, type Options } from "uplot";
 import "uplot/dist/uPlot.min.css";
+import { legendDefinition } from "../lib/glossary";
+
+/** Each legend entry's definition as its tooltip (an entry the glossary lacks is marked). */
+function defineLegend(root: HTMLElement) {
+  root.querySelectorAll<HTMLElement>(".u-legend .u-series").forEach((row) => {
+    const text = row.querySelector(".u-label")?.textContent ?? "";
+    const definition = legendDefinition(text);
+    if (definition) row.title = definition;
+    else row.dataset.undefined = text;
+  });
+}
 
 /** A uPlot chart that follows its container's width; `data` updates redraw in place. */
 export function Plot({
@@ -30,6 +41,7 @@ export function Plot({
     };
     const u = new uPlot({ ...options, ...size() } as Options, data, el);
     chart.current = u;
+    defineLegend(u.root);
     const ro = new ResizeObserver(() => u.setSize(size()));
     ro.observe(el);
     return () => {

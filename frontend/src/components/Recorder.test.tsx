@@ -90,14 +90,29 @@ describe("the live view's recorder", () => {
     expect(screen.getByTestId("record-start-why").textContent).toBe("the unit is not connected");
   });
 
-  it("shows the server's refusal next to the control", async () => {
+  it("records while a step job runs on the unit (a recording holds no job slot)", async () => {
+    const client = fakeClient();
+    client.running = vi.fn(async () => [run("running", { id: 4, kind: "step" })]);
+    await act(async () => {
+      render(<Recorder unitId={1} reason={null} client={client} />);
+    });
+    expect(screen.queryByTestId("record-state")).toBeNull(); // the step is not a recording
+    const button = screen.getByTestId("record-start") as HTMLButtonElement;
+    expect(button.disabled).toBe(false);
+    expect(screen.queryByTestId("record-start-why")).toBeNull();
+    await act(async () => fireEvent.click(button));
+    expect(client.calls).toEqual(["start 1 60"]);
+    expect(screen.getByTestId("record-state").textContent).toContain("run #7");
+  });
+
+  it("shows the server's refusal next to the control (one recording per unit)", async () => {
     const client = fakeClient();
     client.start = vi.fn(async () => {
-      throw new Error("409 unit 1 is busy with run 3 (battery)");
+      throw new Error("409 unit 1 already has job 9 (recording) running; wait for it or cancel it");
     });
     render(<Recorder unitId={1} reason={null} client={client} />);
     await act(async () => fireEvent.click(screen.getByTestId("record-start")));
-    expect(screen.getByTestId("record-error").textContent).toContain("busy with run 3");
+    expect(screen.getByTestId("record-error").textContent).toContain("job 9 (recording)");
     expect(screen.getByTestId("record-start")).toBeTruthy();
   });
 

@@ -74,3 +74,21 @@ describe("the glossary", () => {
     expect(() => term("warp_factor")).toThrow(/no entry for warp_factor/);
   });
 });
+
+describe("plot legends", () => {
+  it("define every legend entry the dashboard draws", async () => {
+    const { legendDefinition } = await import("./glossary");
+    const legends = [
+      "time [s]", "Time", "reference [°]", "sensor 1 (primary) [°]", "sensor 2 (redundant) [°]", "commanded voltage [V]",
+      "b_l [V]", "b_u [V]", "dead-zone position [°]", "position [°]", "true b_l (simulator)", "t [s]",
+      "rising voltage", "falling voltage", "b_u 1.050 V", "limp-home 17.50°", "model", "FRA", "measured", "model (simulated)",
+      "+99 %", "−99 %", "ACF", "CCF", "ω [rad/s]", "|G| [dB]", "∠G [°]", "|L| now", "|S|", "|T|", "∠L", "L previous",
+      "L(e^{jωh})", "G(e^{jωh})", "ω < 0", "unit circle about −1", "−1", "−1/N(A)", "stable limit cycle", "unstable limit cycle",
+      "lower", "upper", "angle [°]",
+    ];
+    for (const l of legends) expect(legendDefinition(l), l).toMatch(/\]?: .{20,}/);
+    expect(legendDefinition("sensor 1 (primary) [°]")).toBe(definitionOf("sensor1_deg"));
+    expect(legendDefinition("|S| previous")).toMatch(/^\|S\|, sensitivity/);
+    expect(legendDefinition("warp core")).toBeNull();
+  });
+});

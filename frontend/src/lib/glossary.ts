@@ -75,6 +75,15 @@ export const GLOSSARY: Record<string, Term> = {
   plot_nyquist: { label: "Nyquist curve of G", unit: "", definition: "the linear part's frequency response in the complex plane, as the describing-function analysis uses it" },
   plot_minus_inverse_n: { label: "−1/N(A)", unit: "", definition: "the negative inverse of the dead-zone's describing function over amplitude A; where it meets the Nyquist curve a limit cycle is predicted" },
   plot_truth: { label: "simulator truth", unit: "", definition: "the simulated unit's true value (a labelled comparison: the control code never reads it)" },
+  plot_complementary: { label: "|T|, complementary sensitivity", unit: "dB", definition: "how the closed loop follows the reference: L/(1+L); it rolls off above the bandwidth" },
+  plot_loop_phase: { label: "∠L, loop phase", unit: "°", definition: "the open loop's phase; its distance from −180° at the crossover is the phase margin" },
+  plot_previous: { label: "previous design", unit: "", definition: "the same curve of the previous design run, for comparison" },
+  plot_mirror: { label: "ω < 0", unit: "", definition: "the Nyquist curve's mirror image for negative frequencies" },
+  plot_unit_circle: { label: "unit circle about −1", unit: "", definition: "points at distance 1 from −1: a curve outside it has |S| < 1 at every frequency" },
+  plot_critical: { label: "−1", unit: "", definition: "the critical point; the Nyquist curve must not encircle it" },
+  plot_limit_cycle: { label: "predicted limit cycle", unit: "", definition: "where the Nyquist curve meets −1/N(A): the amplitude and frequency of a predicted oscillation, stable or unstable" },
+  plot_correlation: { label: "correlation", unit: "", definition: "the residuals' normalised autocorrelation (ACF) or cross-correlation with the input (CCF) over the lag" },
+  plot_lag: { label: "lag", unit: "samples", definition: "the shift between the correlated sequences, in samples of the period" },
   omega_rad_s: { label: "angular frequency ω", unit: "rad/s", definition: "the frequency of a sine component, 2π times the frequency in Hz" },
   gain_db: { label: "gain", unit: "dB", definition: "the response's amplitude relative to its input, 20·log10 |G|" },
   phase_deg: { label: "phase", unit: "°", definition: "the response's phase shift relative to its input" },
@@ -300,3 +309,54 @@ export const HEALTH_VALUES = ["period_s", "lateness_p50_s", "lateness_p99_s", "l
 
 /** The review page's evidence figures. */
 export const EVIDENCE_VALUES = ["battery_passed", "fit_percent", "fr_max_db_vs_fra", "residual_acf_ok", "gain_margin_db", "phase_margin_deg", "amplitude_deg", "temperature_c"] as const;
+
+/** The tooltip of a content path: the path itself, then its (nearest) definition. */
+export function pathDefinition(path: string): string | null {
+  const t = findTerm(path);
+  return t ? `${path}: ${t.definition}` : null;
+}
+
+/** Plot legend texts and the glossary name that defines them (first match wins). */
+const LEGEND_TERMS: [RegExp, string][] = [
+  [/^(time|t \[s\]|t:)/i, "t_s"],
+  [/^reference/, "reference_deg"],
+  [/^sensor 1/, "sensor1_deg"],
+  [/^sensor 2/, "sensor2_deg"],
+  [/^(commanded )?voltage/, "voltage_v"],
+  [/^true /, "plot_truth"],
+  [/^b_u/, "b_u_v"],
+  [/^b_l/, "b_l_v"],
+  [/^(dead-zone )?position/, "dzpos_deg"],
+  [/^limp-home/, "limp_home_deg"],
+  [/^rising/, "plot_rising"],
+  [/^falling/, "plot_falling"],
+  [/^model \(simulated\)/, "plot_simulated"],
+  [/^model/, "plot_model"],
+  [/^FRA/, "plot_fra"],
+  [/^measured/, "plot_measured"],
+  [/^[+−-]99 %/, "plot_confidence"],
+  [/^(ACF|CCF)/, "plot_correlation"],
+  [/^lag/, "plot_lag"],
+  [/^ω \[/, "omega_rad_s"],
+  [/^ω < 0/, "plot_mirror"],
+  [/^\|G\|/, "gain_db"],
+  [/^∠G/, "phase_deg"],
+  [/^\|L\|/, "plot_loop_gain"],
+  [/^\|S\|/, "plot_sensitivity"],
+  [/^\|T\|/, "plot_complementary"],
+  [/^∠L/, "plot_loop_phase"],
+  [/^L\(e\^|^G\(e\^/, "plot_nyquist"],
+  [/^L /, "plot_previous"],
+  [/^unit circle/, "plot_unit_circle"],
+  [/^−1\/N/, "plot_minus_inverse_n"],
+  [/^−1$/, "plot_critical"],
+  [/limit cycle$/, "plot_limit_cycle"],
+  [/^(lower|upper)$/, "plot_envelope"],
+  [/^angle/, "sensor1_deg"],
+];
+
+/** The tooltip of a plot legend entry by its text, or null when the glossary has none. */
+export function legendDefinition(text: string): string | null {
+  const hit = LEGEND_TERMS.find(([re]) => re.test(text.trim()));
+  return hit ? definitionOf(hit[1]) : null;
+}

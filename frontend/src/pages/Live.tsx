@@ -8,6 +8,7 @@ import { View3D } from "../components/View3D";
 import { Recorder } from "../components/Recorder";
 import { FaultBanner } from "../components/FaultBanner";
 import { Defined } from "../components/Defined";
+import { labelWithUnit } from "../lib/glossary";
 import { minMaxDecimate } from "../lib/decimate";
 import { ColumnRing } from "../lib/ring";
 import { GapTracker, LIVE_SERIES, type TelemetryBatch } from "../lib/telemetry";
@@ -26,11 +27,11 @@ const PLOT_OPTIONS: Omit<Options, "width" | "height"> = {
     v: { range: [-12.5, 12.5] },
   },
   series: [
-    { label: "time", value: fmtValue("s") },
-    { label: "reference", stroke: "#e8a33d", width: 2, scale: "deg", dash: [6, 4], value: fmtValue("°") },
-    { label: "sensor 1", stroke: "#3b82f6", width: 1.5, scale: "deg", value: fmtValue("°") },
-    { label: "sensor 2", stroke: "#22c55e", width: 1, scale: "deg", value: fmtValue("°") },
-    { label: "voltage", stroke: "#ef4444", width: 1, scale: "v", value: fmtValue("V") },
+    { label: "time [s]", value: fmtValue("s") },
+    { label: labelWithUnit("reference_deg"), stroke: "#e8a33d", width: 2, scale: "deg", dash: [6, 4], value: fmtValue("°") },
+    { label: labelWithUnit("sensor1_deg"), stroke: "#3b82f6", width: 1.5, scale: "deg", value: fmtValue("°") },
+    { label: labelWithUnit("sensor2_deg"), stroke: "#22c55e", width: 1, scale: "deg", value: fmtValue("°") },
+    { label: labelWithUnit("voltage_v"), stroke: "#ef4444", width: 1, scale: "v", value: fmtValue("V") },
   ],
   axes: [
     { stroke: "#9aa4b2", grid: { stroke: "#2a3140" }, label: "time since the view opened [s]", values: (_u, ticks) => ticks.map((t) => `${Number(t.toFixed(2))}`) },

@@ -7,6 +7,7 @@ import { Card, ErrorNote, RoleButton } from "../components/ui";
 import { diffRows, formatValue, valueAt, withValue } from "../lib/diff";
 import { checkComment, checkEdge, parseNumber } from "../lib/validate";
 import { labelOf, pathLabel } from "../lib/labels";
+import { findTerm, pathDefinition } from "../lib/glossary";
 import { Defined } from "../components/Defined";
 
 type ReviewPage = Schemas["ReviewOut"];
@@ -192,7 +193,7 @@ function EvidenceSummary({ summary }: { summary: Summary }) {
         <tbody>
           {Object.entries(summary.sections).map(([name, s]) => (
             <tr key={name} data-testid={`origin-${name}`}>
-              <td>{labelOf(name)}</td>
+              <td>{findTerm(name) ? <Defined name={name}>{labelOf(name)}</Defined> : labelOf(name)}</td>
               <td>{Object.entries(s.origins).map(([o, n]) => `${o} (${n})`).join(", ") || "—"}{s.source ? ` · ${s.source}` : ""}</td>
               <td className={s.not_measured.length ? "bad" : "muted"}>{s.not_measured.map(labelOf).join(", ") || "—"}</td>
             </tr>
@@ -219,9 +220,11 @@ function DiffTable({ diff, version }: { diff: Diff; version: number }) {
       lastSection = r.section;
       return (
         <Fragment key={`${r.section}.${r.key}`}>
-          {head && <tr className="section"><td colSpan={4}>{labelOf(r.section)}</td></tr>}
+          {head && <tr className="section"><td colSpan={4}>{findTerm(r.section) ? <Defined name={r.section}>{labelOf(r.section)}</Defined> : labelOf(r.section)}</td></tr>}
           <tr className={r.kind} data-testid={`diff-${r.section}.${r.key}`}>
-            <td className="mono" title={`${r.section}.${r.key}`}>{r.key ? pathLabel(r.key) : r.section}</td>
+            <td className="mono" title={pathDefinition(`${r.section}.${r.key}`) ?? `${r.section}.${r.key}`} data-undefined={pathDefinition(`${r.section}.${r.key}`) ? undefined : `${r.section}.${r.key}`}>
+              {r.key ? pathLabel(r.key) : labelOf(r.section)}
+            </td>
             <td className="old">{r.old}</td>
             <td className="new">{r.new}</td>
             <td>{r.relative === null ? r.kind : `${r.relative >= 0 ? "+" : ""}${(r.relative * 100).toFixed(2)} %`}</td>
