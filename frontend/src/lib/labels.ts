@@ -1,4 +1,5 @@
 /** Human labels with units for the identifiers the API uses (a key's unit is its suffix). */
+import { GLOSSARY } from "./glossary";
 
 const NAMED: Record<string, string> = {
   b_u_v: "b_u, opening edge [V]",
@@ -62,6 +63,8 @@ const UNITS: [string, string][] = [
 /** "initial_b_u_v" → "initial b_u, opening edge [V]"; "settling_ms" → "settling [ms]". */
 export function labelOf(key: string): string {
   if (NAMED[key]) return NAMED[key];
+  const t = Object.hasOwn(GLOSSARY, key) ? GLOSSARY[key] : undefined; // the glossary's label and unit
+  if (t && !key.startsWith("plot_")) return t.unit ? `${t.label} [${t.unit}]` : t.label;
   for (const prefix of ["initial_", "error_"]) {
     if (key.startsWith(prefix) && NAMED[key.slice(prefix.length)]) return `${prefix.slice(0, -1)} ${NAMED[key.slice(prefix.length)]}`;
   }
@@ -82,4 +85,9 @@ export function pathLabel(path: string): string {
       return m ? `${labelOf(m[1])}${m[2] ?? ""}` : p;
     })
     .join(" › ");
+}
+
+/** Server text with its identifiers in words: "dead_zone: guard_band_deg" → "dead zone: guard band [°]". */
+export function humanize(text: string): string {
+  return text.replace(/\b[a-z][a-z0-9]*(?:_[a-z0-9]+)+\b/g, (id) => labelOf(id));
 }

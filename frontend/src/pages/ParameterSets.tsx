@@ -6,7 +6,7 @@ import { rawJson } from "../api/client";
 import { Card, ErrorNote, RoleButton } from "../components/ui";
 import { diffRows, formatValue, valueAt, withValue } from "../lib/diff";
 import { checkComment, checkEdge, parseNumber } from "../lib/validate";
-import { labelOf, pathLabel } from "../lib/labels";
+import { humanize, labelOf, pathLabel } from "../lib/labels";
 import { findTerm, pathDefinition } from "../lib/glossary";
 import { Defined } from "../components/Defined";
 
@@ -202,7 +202,7 @@ function EvidenceSummary({ summary }: { summary: Summary }) {
       </table>
       {summary.warnings.length > 0 && (
         <ul className="muted small" data-testid="evidence-warnings">
-          {summary.warnings.map((w) => <li key={w}>{w}</li>)}
+          {summary.warnings.map((w) => <li key={w} title={w}>{humanize(w)}</li>)}
         </ul>
       )}
     </div>
