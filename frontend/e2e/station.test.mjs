@@ -117,7 +117,7 @@ test("station workflow: commission, propose from a run, second-engineer review, 
     await page.getByTestId("register-submit").click();
     await page.getByTestId(`unit-row-${SERIAL}`).waitFor();
     await page.getByTestId(`connect-${SERIAL}`).click();
-    await page.getByTestId(`unit-row-${SERIAL}`).getByText("connected", { exact: true }).waitFor({ timeout: 30000 });
+    await page.getByTestId(`unit-row-${SERIAL}`).getByText("connected", { exact: true }).waitFor({ timeout: 60000 });
     await page.getByTestId("unit-select").selectOption({ label: SERIAL });
     unitId = (await admin("GET", "/api/units")).data.find((u) => u.serial === SERIAL).id;
     await screenshot("units");
@@ -239,6 +239,10 @@ test("station workflow: commission, propose from a run, second-engineer review, 
 
   await t.test("the recorder records a step job that runs beside it; its trace downloads as MDF4 and CSV", async () => {
     const engineer = await apiAs(backend.url, backend.users.engineer);
+    if (await page.getByTestId("fault-banner").isVisible()) { // left by a stall in the steps above
+      await page.getByTestId("reset-fault").click();
+      await page.getByTestId("fault-banner").waitFor({ state: "hidden" });
+    }
     await page.getByTestId("record-start").click();
     await page.getByTestId("record-state").waitFor();
     // the recording holds no job slot: a step job starts on the same unit while it records

@@ -116,6 +116,20 @@ describe("the live view's recorder", () => {
     expect(screen.getByTestId("record-start")).toBeTruthy();
   });
 
+  it("clears an error the condition caused once the condition is gone", async () => {
+    const client = fakeClient();
+    client.start = vi.fn(async () => {
+      throw new Error("409 unit 1: fault latched (supervisor: 10 consecutive missed deadlines (> 3))");
+    });
+    const { rerender } = render(<Recorder unitId={1} reason={null} client={client} />);
+    await act(async () => fireEvent.click(screen.getByTestId("record-start")));
+    expect(screen.getByTestId("record-error").textContent).toContain("fault latched");
+    rerender(<Recorder unitId={1} reason="a fault is latched: reset it first" client={client} />);
+    expect(screen.getByTestId("record-start-why").textContent).toContain("reset it first");
+    rerender(<Recorder unitId={1} reason={null} client={client} />); // reset
+    expect(screen.queryByTestId("record-error")).toBeNull();
+  });
+
   it("notices a recording that ended at its cap", async () => {
     vi.useFakeTimers();
     try {

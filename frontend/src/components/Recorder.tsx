@@ -42,7 +42,7 @@ export function Recorder({
   client = apiRecorderClient,
 }: {
   unitId: number;
-  /** why recording is not possible now (not connected), or null */
+  /** why recording is not possible now (not connected, a fault latched), or null */
   reason: string | null;
   client?: RecorderClient;
 }) {
@@ -52,6 +52,11 @@ export function Recorder({
   const [error, setError] = useState<string | null>(null);
   const [elapsed, setElapsed] = useState(0);
   const startedAt = useRef(0);
+
+  // an error the condition caused (a latched fault, no connection) goes when the condition does
+  useEffect(() => {
+    if (reason === null) setError(null);
+  }, [reason]);
 
   // a recording still running from before (a reload, another tab): pick it up to stop it
   useEffect(() => {

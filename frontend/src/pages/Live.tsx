@@ -205,7 +205,16 @@ export function LivePage({ unit }: { unit: Unit | null }) {
           </button>
           <span className="muted small">{frozen ? "frozen: the stream goes on; move the cursor over the plot to read each trace" : "move the cursor over the plot to read each trace and the time"}</span>
         </div>
-        <Recorder unitId={unit.id} reason={status?.connected && status.alive ? null : "the unit is not connected (Units page → Connect)"} />
+        <Recorder
+          unitId={unit.id}
+          reason={
+            !(status?.connected && status.alive)
+              ? "the unit is not connected (Units page → Connect)"
+              : (status.faults ?? []).length > 0
+                ? "a fault is latched: reset it first (the banner above)"
+                : null
+          }
+        />
       </Card>
       <div className="grid2">
         <Controls unitId={unit.id} status={status} onStatus={setStatus} />
