@@ -337,7 +337,7 @@ class UnitStatusOut(BaseModel):
     crash: str | None = None
     health: LoopHealthOut | None = None
     last_stall: str | None = Field(
-        default=None, description="the loop's most recent recorded stall and its cause"
+        default=None, description="the recorded stall that latched the fault, and its cause"
     )
     last_stall_at: datetime | None = Field(default=None, description="when that stall was")
 

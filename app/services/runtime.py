@@ -115,6 +115,23 @@ class UnitStatus:
     last_stall_at: datetime | None = None
 
 
+#: a stall recorded this long after the latch still counts as its cause [s] (the record is
+#: written once the late tick has run)
+STALL_CAUSE_SLACK_S = 1.0
+
+
+def causing_stall(stalls: list[Any], fault_wall_time_s: float | None) -> Any | None:
+    """The stall that explains a latched overrun/watchdog fault: the last one recorded up to
+    the latch (the loop keeps running with the motor off, so later stalls are not the
+    cause); the last one when the latch time is unknown."""
+    if not stalls:
+        return None
+    if fault_wall_time_s is None:
+        return stalls[-1]
+    before = [s for s in stalls if s.wall_time_s <= fault_wall_time_s + STALL_CAUSE_SLACK_S]
+    return before[-1] if before else stalls[-1]
+
+
 def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
@@ -338,8 +355,9 @@ class RuntimeManager:
             out.faults = [f.name or "" for f in RuntimeFault if f and h.faults & f]
         if {"OVERRUN", "WATCHDOG"} & set(out.faults):
             _, stalls = runtime.reader().stalls()
-            if stalls:
-                last = stalls[-1]
+            fault_s = out.fault_at.timestamp() if out.fault_at is not None else None
+            last = causing_stall(stalls, fault_s)
+            if last is not None:
                 out.last_stall = last.line()
                 out.last_stall_at = datetime.fromtimestamp(last.wall_time_s, tz=UTC)
         return out

@@ -1702,7 +1702,7 @@ export interface components {
             health?: components["schemas"]["LoopHealthOut"] | null;
             /**
              * Last Stall
-             * @description the loop's most recent recorded stall and its cause
+             * @description the recorded stall that latched the fault, and its cause
              */
             last_stall?: string | null;
             /**

@@ -76,7 +76,7 @@ export function FaultBanner({ unitId, status, onChange, reset = apiReset }: {
         })}
         {status.last_stall && (
           <li data-testid="fault-stall" className="one-line" title={status.last_stall}>
-            the cause, the loop's last recorded stall{status.last_stall_at ? ` at ${whenText(status.last_stall_at)}` : ""}: {status.last_stall}
+            the cause, the loop's stall{status.last_stall_at ? ` at ${whenText(status.last_stall_at)}` : ""}: {status.last_stall}
           </li>
         )}
         {status.responding === false && (
