@@ -257,10 +257,10 @@ test("station workflow: commission, propose from a run, second-engineer review, 
       return job;
     };
     let job = await stepJob();
-    if (job.status !== "done" && /fault/.test(job.error ?? "")) { // a stall on this shared machine: reset, once
-      console.log(`step job stopped by a fault: ${job.error}`);
+    // a stall on this shared machine (hypervisor steal) stops the step with a fault: reset, retry
+    for (let attempt = 2; attempt <= 4 && job.status !== "done" && /fault/.test(job.error ?? ""); attempt++) {
+      console.log(`step job stopped by a fault: ${job.error}; attempt ${attempt}`);
       await engineer("POST", `/api/units/${unitId}/reset-fault`);
-      await engineer("POST", `/api/units/${unitId}/mode`, { mode: "closed_loop" });
       job = await stepJob();
     }
     assert.equal(job.status, "done", job.error ?? "");

@@ -57,6 +57,14 @@ describe("the fault banner", () => {
     expect(screen.queryByTestId("fault-when")).toBeNull();
   });
 
+  it("does not call a stall recorded long after the latch its cause", () => {
+    const later = { ...latched, last_stall_at: new Date(Date.parse(latched.fault_at!) + 90_000).toISOString() } as UnitStatus;
+    render(<FaultBanner unitId={1} status={later} onChange={() => {}} reset={vi.fn()} />);
+    const text = screen.getByTestId("fault-stall").textContent ?? "";
+    expect(text).toMatch(/latest recorded stall \(after the latch/);
+    expect(text).not.toMatch(/the cause/);
+  });
+
   it("writes a time with how long ago it was", () => {
     const now = Date.parse("2026-12-22T06:00:00Z");
     expect(whenText("2026-12-22T05:59:30Z", now)).toMatch(/\(30 s ago\)$/);

@@ -38,6 +38,15 @@ export function whenText(iso: string, now: number = Date.now()): string {
   return `${new Date(t).toLocaleTimeString()} (${agoText})`;
 }
 
+/** Whether the reported stall can be the latch's cause: recorded up to the latch (the server
+ * picks that one; a later one only when none before it is left on record). */
+export function stallIsCause(status: Pick<UnitStatus, "fault_at" | "last_stall_at">): boolean {
+  if (!status.fault_at || !status.last_stall_at) return true;
+  return Date.parse(status.last_stall_at) <= Date.parse(status.fault_at) + STALL_CAUSE_SLACK_MS;
+}
+/** the server's slack for a stall recorded just after the latch (STALL_CAUSE_SLACK_S) [ms] */
+const STALL_CAUSE_SLACK_MS = 1000;
+
 /** How the banner resets the fault (injectable for tests). */
 export type ResetFault = (unitId: number) => Promise<UnitStatus>;
 const apiReset: ResetFault = (unitId) =>
@@ -76,7 +85,8 @@ export function FaultBanner({ unitId, status, onChange, reset = apiReset }: {
         })}
         {status.last_stall && (
           <li data-testid="fault-stall" className="one-line" title={status.last_stall}>
-            the cause, the loop's stall{status.last_stall_at ? ` at ${whenText(status.last_stall_at)}` : ""}: {status.last_stall}
+            {stallIsCause(status) ? "the cause, the loop's stall" : "the loop's latest recorded stall (after the latch: the one that latched it is no longer on record)"}
+            {status.last_stall_at ? ` at ${whenText(status.last_stall_at)}` : ""}: {status.last_stall}
           </li>
         )}
         {status.responding === false && (
