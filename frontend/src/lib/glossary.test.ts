@@ -92,3 +92,23 @@ describe("plot legends", () => {
     expect(legendDefinition("warp core")).toBeNull();
   });
 });
+
+describe("diff rows of the review", () => {
+  it("define every path of a complete parameter set", async () => {
+    const { pathDefinition } = await import("./glossary");
+    const content = JSON.parse(source("frontend/e2e/baseline-content.json"));
+    const paths: string[] = [];
+    const walk = (v: unknown, path: string) => {
+      if (v && typeof v === "object" && !Array.isArray(v)) for (const [k, x] of Object.entries(v)) walk(x, path ? `${path}.${k}` : k);
+      else if (Array.isArray(v) && v.length && typeof v[0] === "object" && !Array.isArray(v[0])) v.forEach((x, i) => walk(x, `${path}[${i}]`));
+      else paths.push(path);
+    };
+    walk(content, "");
+    expect(paths.length).toBeGreaterThan(50);
+    for (const p of paths) expect(pathDefinition(p), p).toMatch(new RegExp(`^${p.replace(/[[\].]/g, "\\$&")}: .{20,}`));
+    // the leaf's own entry wins over its section's
+    expect(pathDefinition("controller.above.weights.Q2")).toContain(GLOSSARY.Q2.definition);
+    expect(pathDefinition("evidence.battery.steps[3].to_deg")).toContain(GLOSSARY.to_deg.definition);
+    expect(pathDefinition("nowhere.warp")).toBeNull();
+  });
+});
