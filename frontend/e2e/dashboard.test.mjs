@@ -140,7 +140,7 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
           // an overrun can latch between the banner check and this click: then the mode
           // change is refused (409) and the banner is back, which the catch below resets
           await page.getByTestId("mode-closed_loop").click();
-          await until("closed loop", async () => /closed_loop/.test(await page.getByTestId("mode-now").textContent()), 10000);
+          await until("closed loop", async () => /closed loop/.test(await page.getByTestId("mode-now").textContent()), 10000);
           await click();
           await until(`reference ${angle}°`, async () => Math.abs((await readout("reference_deg")) - angle) < 1e-6, 5000);
           await until(`angle near ${angle}°`, async () => Math.abs((await readout("sensor1_deg")) - angle) < 1.5, 5000);

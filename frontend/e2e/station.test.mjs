@@ -296,7 +296,7 @@ test("station workflow: commission, propose from a run, second-engineer review, 
     const banner = await page.getByTestId("fault-banner").textContent();
     assert.match(banner, /What to do:/);
     assert.match(await page.getByTestId("fault-stall").textContent(), /ms late, \w+/); // the stall's cause
-    assert.match(await page.getByTestId("fault-when").textContent(), /^at .*ago\)$/); // when it latched
+    assert.match(await page.getByTestId("fault-when").textContent(), /^at \d{1,2}:\d\d:\d\d/); // when it latched
     await page.getByTestId("mode-closed_loop").click(); // refused while latched: a 409 at the control
     await page.locator(".error", { hasText: "fault latched" }).first().waitFor();
     await screenshot("live-fault-explained");

@@ -30,7 +30,7 @@ describe("the fault banner", () => {
     const banner = screen.getByTestId("fault-banner").textContent ?? "";
     expect(banner).toMatch(/Fault latched: overrun, watchdog/);
     expect(banner).not.toMatch(/OVERRUN|WATCHDOG/); // words, not the bit names
-    expect(screen.getByTestId("fault-when").textContent).toMatch(/^at .*\(1[23] s ago\)$/);
+    expect(screen.getByTestId("fault-when").textContent).toBe(`at ${new Date(latched.fault_at!).toLocaleTimeString()}`);
     expect(banner).toContain("4 consecutive deadlines missed");
     expect(screen.getByTestId("fault-stall").textContent).toMatch(/cause.*7\.2 ms late, preempted/);
     expect(screen.getByTestId("fault-explained").querySelectorAll("li")).toHaveLength(3);
@@ -65,10 +65,8 @@ describe("the fault banner", () => {
     expect(text).not.toMatch(/the cause/);
   });
 
-  it("writes a time with how long ago it was", () => {
-    const now = Date.parse("2026-12-22T06:00:00Z");
-    expect(whenText("2026-12-22T05:59:30Z", now)).toMatch(/\(30 s ago\)$/);
-    expect(whenText("2026-12-22T05:30:00Z", now)).toMatch(/\(30 min ago\)$/);
-    expect(whenText("not a time", now)).toBe("not a time");
+  it("writes a time of day", () => {
+    expect(whenText("2026-12-22T05:59:30Z")).toBe(new Date("2026-12-22T05:59:30Z").toLocaleTimeString());
+    expect(whenText("not a time")).toBe("not a time");
   });
 });

@@ -29,13 +29,11 @@ export const FAULTS: Record<string, { what: string; todo: string }> = {
 /** "OVERRUN" → "overrun", "DRIVER_FAULT" → "driver fault" */
 export const faultName = (f: string) => f.toLowerCase().replace(/_/g, " ");
 
-/** A wall-clock time as the station shows it: local time, and how long ago. */
-export function whenText(iso: string, now: number = Date.now()): string {
+/** A wall-clock time as the station shows it: local time of day (static text: a ticking
+ * "… s ago" would move the page below the banner every second). */
+export function whenText(iso: string): string {
   const t = Date.parse(iso);
-  if (Number.isNaN(t)) return iso;
-  const ago = Math.max(0, Math.round((now - t) / 1000));
-  const agoText = ago < 90 ? `${ago} s ago` : ago < 5400 ? `${Math.round(ago / 60)} min ago` : `${Math.round(ago / 3600)} h ago`;
-  return `${new Date(t).toLocaleTimeString()} (${agoText})`;
+  return Number.isNaN(t) ? iso : new Date(t).toLocaleTimeString();
 }
 
 /** Whether the reported stall can be the latch's cause: recorded up to the latch (the server

@@ -8,7 +8,7 @@ import { View3D } from "../components/View3D";
 import { Recorder } from "../components/Recorder";
 import { FaultBanner } from "../components/FaultBanner";
 import { Defined } from "../components/Defined";
-import { labelWithUnit } from "../lib/glossary";
+import { GLOSSARY } from "../lib/glossary";
 import { minMaxDecimate } from "../lib/decimate";
 import { ColumnRing } from "../lib/ring";
 import { GapTracker, LIVE_SERIES, type TelemetryBatch } from "../lib/telemetry";
@@ -26,12 +26,13 @@ const PLOT_OPTIONS: Omit<Options, "width" | "height"> = {
     deg: { range: (_u, min, max) => (max - min < 2 ? [(min + max) / 2 - 1, (min + max) / 2 + 1] : [min - 0.5, max + 0.5]) },
     v: { range: [-12.5, 12.5] },
   },
+  // short legend labels (the live values change their width); definitions in their tooltips
   series: [
     { label: "time [s]", value: fmtValue("s") },
-    { label: labelWithUnit("reference_deg"), stroke: "#e8a33d", width: 2, scale: "deg", dash: [6, 4], value: fmtValue("°") },
-    { label: labelWithUnit("sensor1_deg"), stroke: "#3b82f6", width: 1.5, scale: "deg", value: fmtValue("°") },
-    { label: labelWithUnit("sensor2_deg"), stroke: "#22c55e", width: 1, scale: "deg", value: fmtValue("°") },
-    { label: labelWithUnit("voltage_v"), stroke: "#ef4444", width: 1, scale: "v", value: fmtValue("V") },
+    { label: "reference [°]", stroke: "#e8a33d", width: 2, scale: "deg", dash: [6, 4], value: fmtValue("°") },
+    { label: "sensor 1 [°]", stroke: "#3b82f6", width: 1.5, scale: "deg", value: fmtValue("°") },
+    { label: "sensor 2 [°]", stroke: "#22c55e", width: 1, scale: "deg", value: fmtValue("°") },
+    { label: "voltage [V]", stroke: "#ef4444", width: 1, scale: "v", value: fmtValue("V") },
   ],
   axes: [
     { stroke: "#9aa4b2", grid: { stroke: "#2a3140" }, label: "time since the view opened [s]", values: (_u, ticks) => ticks.map((t) => `${Number(t.toFixed(2))}`) },
@@ -277,7 +278,7 @@ function Controls({ unitId, status, onStatus }: { unitId: number; status: UnitSt
             </RoleButton>
           ))}
         </div>
-        <span className="muted" data-testid="mode-now">now: {status?.mode ?? "—"}</span>
+        <span className="muted" data-testid="mode-now" title={GLOSSARY.mode.definition}>now: {status?.mode ? status.mode.replace(/_/g, " ") : "—"}</span>
         <ErrorNote error={errors.mode} />
       </div>
       <form
