@@ -108,6 +108,8 @@ class UnitStatus:
     mode: str | None = None
     faults: list[str] = field(default_factory=list)
     fault_message: str | None = None
+    #: when the first latched fault latched
+    fault_at: datetime | None = None
     reference_deg: float | None = None
     voltage_v: float | None = None
     has_law: bool = False
@@ -120,6 +122,23 @@ class UnitStatus:
     #: the loop's most recent recorded stall and its cause, and when it was
     last_stall: str | None = None
     last_stall_at: datetime | None = None
+
+
+#: a stall recorded this long after the latch still counts as its cause [s] (the record is
+#: written once the late tick has run)
+STALL_CAUSE_SLACK_S = 1.0
+
+
+def causing_stall(stalls: list[Any], fault_wall_time_s: float | None) -> Any | None:
+    """The stall that explains a latched overrun/watchdog fault: the last one recorded up to
+    the latch (the loop keeps running with the motor off, so later stalls are not the
+    cause); the last one when the latch time is unknown."""
+    if not stalls:
+        return None
+    if fault_wall_time_s is None:
+        return stalls[-1]
+    before = [s for s in stalls if s.wall_time_s <= fault_wall_time_s + STALL_CAUSE_SLACK_S]
+    return before[-1] if before else stalls[-1]
 
 
 def _finite(value: float) -> float | None:
@@ -411,6 +430,8 @@ class RuntimeManager:
             out.mode = state["mode"]
             out.faults = list(state["fault_names"])
             out.fault_message = state["fault_message"]
+            if state.get("fault_wall_time_s") is not None:
+                out.fault_at = datetime.fromtimestamp(state["fault_wall_time_s"], tz=UTC)
             out.reference_deg = state["reference_deg"]
             out.voltage_v = state["voltage_v"]
             out.has_law = bool(state["has_law"])
@@ -419,8 +440,9 @@ class RuntimeManager:
             out.faults = [f.name or "" for f in RuntimeFault if f and h.faults & f]
         if {"OVERRUN", "WATCHDOG"} & set(out.faults):
             _, stalls = runtime.reader().stalls()
-            if stalls:
-                last = stalls[-1]
+            fault_s = out.fault_at.timestamp() if out.fault_at is not None else None
+            last = causing_stall(stalls, fault_s)
+            if last is not None:
                 out.last_stall = last.line()
                 out.last_stall_at = datetime.fromtimestamp(last.wall_time_s, tz=UTC)
         return out

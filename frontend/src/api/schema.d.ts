@@ -1685,6 +1685,11 @@ export interface components {
             connected: boolean;
             /** Crash */
             crash?: string | null;
+            /**
+             * Fault At
+             * @description when the first fault latched
+             */
+            fault_at?: string | null;
             /** Fault Message */
             fault_message?: string | null;
             /** Faults */
@@ -1697,7 +1702,7 @@ export interface components {
             health?: components["schemas"]["LoopHealthOut"] | null;
             /**
              * Last Stall
-             * @description the loop's most recent recorded stall and its cause
+             * @description the recorded stall that latched the fault, and its cause
              */
             last_stall?: string | null;
             /**

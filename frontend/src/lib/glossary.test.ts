@@ -23,6 +23,10 @@ function specItems(): string[] {
 
 // the unit a name's suffix implies (SPEC §1: names carry their unit)
 const SUFFIX_UNITS: [RegExp, string[]][] = [
+  [/_deg_per_v$/, ["°/V"]],
+  [/_rad_s$/, ["rad/s"]],
+  [/_nm_per_a$/, ["N·m/A"]],
+  [/_per_k$/, ["1/K"]],
   [/_deg$/, ["°"]],
   [/_v$/, ["V"]],
   [/_a$/, ["A"]],
@@ -68,5 +72,43 @@ describe("the glossary", () => {
     expect(labelWithUnit("overruns")).toBe("overruns");
     expect(definitionOf("delay_ms")).toMatch(/^delay \[ms\]: .*10 % of the step.*≤ 20 ms/);
     expect(() => term("warp_factor")).toThrow(/no entry for warp_factor/);
+  });
+});
+
+describe("plot legends", () => {
+  it("define every legend entry the dashboard draws", async () => {
+    const { legendDefinition } = await import("./glossary");
+    const legends = [
+      "time [s]", "Time", "reference [°]", "sensor 1 (primary) [°]", "sensor 2 (redundant) [°]", "commanded voltage [V]",
+      "b_l [V]", "b_u [V]", "dead-zone position [°]", "position [°]", "true b_l (simulator)", "t [s]",
+      "rising voltage", "falling voltage", "b_u 1.050 V", "limp-home 17.50°", "model", "FRA", "measured", "model (simulated)",
+      "+99 %", "−99 %", "ACF", "CCF", "ω [rad/s]", "|G| [dB]", "∠G [°]", "|L| now", "|S|", "|T|", "∠L", "L previous",
+      "L(e^{jωh})", "G(e^{jωh})", "ω < 0", "unit circle about −1", "−1", "−1/N(A)", "stable limit cycle", "unstable limit cycle",
+      "lower", "upper", "angle [°]",
+    ];
+    for (const l of legends) expect(legendDefinition(l), l).toMatch(/\]?: .{20,}/);
+    expect(legendDefinition("sensor 1 (primary) [°]")).toBe(definitionOf("sensor1_deg"));
+    expect(legendDefinition("|S| previous")).toMatch(/^\|S\|, sensitivity/);
+    expect(legendDefinition("warp core")).toBeNull();
+  });
+});
+
+describe("diff rows of the review", () => {
+  it("define every path of a complete parameter set", async () => {
+    const { pathDefinition } = await import("./glossary");
+    const content = JSON.parse(source("frontend/e2e/baseline-content.json"));
+    const paths: string[] = [];
+    const walk = (v: unknown, path: string) => {
+      if (v && typeof v === "object" && !Array.isArray(v)) for (const [k, x] of Object.entries(v)) walk(x, path ? `${path}.${k}` : k);
+      else if (Array.isArray(v) && v.length && typeof v[0] === "object" && !Array.isArray(v[0])) v.forEach((x, i) => walk(x, `${path}[${i}]`));
+      else paths.push(path);
+    };
+    walk(content, "");
+    expect(paths.length).toBeGreaterThan(50);
+    for (const p of paths) expect(pathDefinition(p), p).toMatch(new RegExp(`^${p.replace(/[[\].]/g, "\\$&")}: .{20,}`));
+    // the leaf's own entry wins over its section's
+    expect(pathDefinition("controller.above.weights.Q2")).toContain(GLOSSARY.Q2.definition);
+    expect(pathDefinition("evidence.battery.steps[3].to_deg")).toContain(GLOSSARY.to_deg.definition);
+    expect(pathDefinition("nowhere.warp")).toBeNull();
   });
 });
