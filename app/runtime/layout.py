@@ -45,6 +45,16 @@ RECORD_DTYPE = np.dtype(
 )
 RECORD_STRUCT = struct.Struct("<qqdddddddddddiIIi")
 assert RECORD_STRUCT.size == RECORD_DTYPE.itemsize
+#: the ring's bookkeeping fields, which a saved trace replaces by its own time axis
+BOOKKEEPING_FIELDS = ("seq", "tick", "t_s")
+
+
+def trace_channels(*leave_out: str) -> tuple[str, ...]:
+    """The record's fields a trace saves, in record order: all but the bookkeeping and
+    ``leave_out``."""
+    skip = (*BOOKKEEPING_FIELDS, *leave_out)
+    return tuple(name for name in RECORD_DTYPE.names or () if name not in skip)
+
 
 HEADER_SLOTS = 64
 HIST_BINS = 10_001  # 1 µs bins 0..9999 µs, last bin: >= 10 ms

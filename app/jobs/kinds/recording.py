@@ -20,26 +20,11 @@ import numpy as np
 from pydantic import Field
 
 from app.jobs.base import JobContext, JobInputs, JobKind, JobOutcome, UnitInfo
-from app.runtime.layout import RECORD_DTYPE
+from app.runtime.layout import RECORD_DTYPE, trace_channels
 from app.traces import Trace
 
 #: the channels saved: everything the loop publishes except the ring's bookkeeping
-CHANNELS = (
-    "reference_deg",
-    "sensor1_deg",
-    "sensor2_deg",
-    "voltage_v",
-    "applied_v",
-    "compensated_v",
-    "current_a",
-    "b_u_v",
-    "b_l_v",
-    "dzpos_deg",
-    "region",
-    "driver_faults",
-    "runtime_faults",
-    "mode",
-)
+CHANNELS = trace_channels()
 #: the longest recording [s] (600 k records at 1 ms: ~70 MB while it runs)
 MAX_DURATION_S = 600.0
 #: how often the ring is read [s] (the ring holds 65 s at 1 ms: far more than this)

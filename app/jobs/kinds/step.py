@@ -17,14 +17,12 @@ from pydantic import Field, model_validator
 
 from app.jobs.base import JobCancelled, JobContext, JobInputs, JobKind, JobOutcome, UnitInfo
 from app.jobs.base import json_clean as clean
-from app.runtime.layout import RECORD_DTYPE
+from app.runtime.layout import trace_channels
 from app.traces import Trace
 
 H_S = 1e-3
-#: the record's bookkeeping fields a trace leaves out (it has its own time axis)
-_NOT_CHANNELS = ("seq", "tick", "t_s", "driver_faults", "runtime_faults")
-#: the trace's channels: every other field of the telemetry record, in record order
-CHANNELS = tuple(name for name in RECORD_DTYPE.names or () if name not in _NOT_CHANNELS)
+#: the trace's channels: the telemetry record's fields but the fault bits
+CHANNELS = trace_channels("driver_faults", "runtime_faults")
 
 
 class StepInputs(JobInputs):

@@ -67,3 +67,12 @@ def test_the_typescript_names_every_field_with_its_kind() -> None:
     for name in RECORD_DTYPE.names or ():
         kind = RECORD_DTYPE.fields[name][0].kind
         assert f"  {name}: {'number | null' if kind == 'f' else 'number'};" in text
+
+
+def test_a_trace_saves_every_field_but_the_rings_bookkeeping_in_record_order() -> None:
+    from app.jobs.kinds import recording, step
+
+    names = RECORD_DTYPE.names or ()
+    assert recording.CHANNELS == names[3:]
+    assert names[:3] == ("seq", "tick", "t_s")
+    assert step.CHANNELS == tuple(n for n in names[3:] if not n.endswith("_faults"))
