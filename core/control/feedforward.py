@@ -8,7 +8,7 @@ The voltage that would move an ideal plate exactly on the plan
 
 with the spring torque from the dead-zone estimates (``b_u``, ``b_l`` and the position,
 so an adaptation's estimates move it) plus the spring maps' rise away from limp-home,
-falling linearly to zero inside the overlap band. The model arrays are those of
+falling linearly to zero inside the overlap band. The model is the record of
 :meth:`core.control.inverse.InverseModel.pack`.
 """
 
@@ -19,7 +19,19 @@ import math
 import numpy as np
 from numba import njit
 
-from core.control.inverse import M_BAND, M_DL, M_DU, M_FL, M_FU, M_J, M_KM, M_L, M_R, M_V0
+from core.control.inverse import (
+    M_BAND,
+    M_DL,
+    M_DU,
+    M_FL,
+    M_FU,
+    M_J,
+    M_KM,
+    M_L,
+    M_R,
+    M_V0,
+    PackedModel,
+)
 from core.plant.params import DEG
 
 
@@ -39,28 +51,24 @@ def spring_voltage(
     off_deg: float,
     b_u: float,
     b_l: float,
-    p: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
 ) -> tuple[float, float, float]:
     """Static holding voltage at an offset from the dead-zone position.
 
     Returns (voltage [V], its slope [V/deg], the preload part [V]): the edge plus the
     spring's rise, falling linearly to zero inside the overlap band.
     """
-    w = p[M_BAND]
+    w = model.p[M_BAND]
     if off_deg >= w:
-        r, s = _rise(off_deg, ua, uv)
+        r, s = _rise(off_deg, model.above_deg, model.above_v)
         return b_u + r, s, b_u
     if off_deg <= -w:
-        r, s = _rise(-off_deg, la, lv)
+        r, s = _rise(-off_deg, model.below_deg, model.below_v)
         return b_l - r, s, b_l
     if off_deg >= 0.0:
-        r, _ = _rise(w, ua, uv)
+        r, _ = _rise(w, model.above_deg, model.above_v)
         return (b_u + r) * off_deg / w, (b_u + r) / w, b_u * off_deg / w
-    r, _ = _rise(w, la, lv)
+    r, _ = _rise(w, model.below_deg, model.below_v)
     return (b_l - r) * (-off_deg) / w, -(b_l - r) / w, b_l * (-off_deg) / w
 
 
@@ -73,20 +81,16 @@ def feedforward(
     dz: float,
     b_u: float,
     b_l: float,
-    p: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
 ) -> tuple[float, float]:
     """Model-inverse voltage along the trajectory, and its preload part [V]."""
     om, al, je = v_deg_s * DEG, a_deg_s2 * DEG, j_deg_s3 * DEG
-    i_d, slope, pre, d, fric, s = _demand(p_deg, om, al, dz, b_u, b_l, p, ua, uv, la, lv)
-    km, r, v0 = p[M_KM], p[M_R], p[M_V0]
+    i_d, slope, pre, d, fric, s = _demand(p_deg, om, al, dz, b_u, b_l, model)
+    km, r, v0 = model.p[M_KM], model.p[M_R], model.p[M_V0]
     ds = (1.0 - s * s) / v0 * al
     # the demand's rate; the spring's part: slope [V/deg] · θ' [deg/s] / R
-    di_d = (p[M_J] * je + d * al) / km + (slope * v_deg_s + fric * ds) / r
-    return p[M_L] * di_d + r * i_d + km * om, pre
+    di_d = (model.p[M_J] * je + d * al) / km + (slope * v_deg_s + fric * ds) / r
+    return model.p[M_L] * di_d + r * i_d + km * om, pre
 
 
 @njit(cache=True, inline="always")
@@ -97,21 +101,17 @@ def _demand(
     dz: float,
     b_u: float,
     b_l: float,
-    p: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
 ) -> tuple[float, float, float, float, float, float]:
     """Current demand [A] at a trajectory point (speed [rad/s], acceleration [rad/s²]),
     and what its rate needs: the spring's slope [V/deg], the preload part [V], the side's
     damping and friction, and the friction's smoothed sign."""
-    vs, slope, pre = spring_voltage(p_deg - dz, b_u, b_l, p, ua, uv, la, lv)
+    vs, slope, pre = spring_voltage(p_deg - dz, b_u, b_l, model)
     above = p_deg >= dz
-    d = p[M_DU] if above else p[M_DL]
-    fric = p[M_FU] if above else p[M_FL]
-    s = math.tanh(om / p[M_V0])
-    i_d = (p[M_J] * al + d * om) / p[M_KM] + (vs + fric * s) / p[M_R]
+    d = model.p[M_DU] if above else model.p[M_DL]
+    fric = model.p[M_FU] if above else model.p[M_FL]
+    s = math.tanh(om / model.p[M_V0])
+    i_d = (model.p[M_J] * al + d * om) / model.p[M_KM] + (vs + fric * s) / model.p[M_R]
     return i_d, slope, pre, d, fric, s
 
 
@@ -123,14 +123,10 @@ def current_demand(
     dz: float,
     b_u: float,
     b_l: float,
-    p: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
 ) -> float:
     """Armature current that moves the ideal plate on the trajectory point [A]."""
-    return _demand(p_deg, v_deg_s * DEG, a_deg_s2 * DEG, dz, b_u, b_l, p, ua, uv, la, lv)[0]
+    return _demand(p_deg, v_deg_s * DEG, a_deg_s2 * DEG, dz, b_u, b_l, model)[0]
 
 
 @njit(cache=True)
@@ -141,20 +137,16 @@ def feedforward_step(
     dz: float,
     b_u: float,
     b_l: float,
-    p: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
 ) -> float:
     """The sample's voltage that takes the armature current from the demand at the
     trajectory point ``x0`` to that at the next point ``x1`` (the armature's exact ZOH
     step with the back-EMF of the mean speed), so a fast change of the demand, as when
     the trajectory crosses the overlap band within a sample, is not lost between samples.
     """
-    i0 = current_demand(x0[0], x0[1], x0[2], dz, b_u, b_l, p, ua, uv, la, lv)
-    i1 = current_demand(x1[0], x1[1], x1[2], dz, b_u, b_l, p, ua, uv, la, lv)
-    r = p[M_R]
-    a = math.exp(-r * h_s / p[M_L])
-    emf = p[M_KM] * 0.5 * (x0[1] + x1[1]) * DEG
+    i0 = current_demand(x0[0], x0[1], x0[2], dz, b_u, b_l, model)
+    i1 = current_demand(x1[0], x1[1], x1[2], dz, b_u, b_l, model)
+    r = model.p[M_R]
+    a = math.exp(-r * h_s / model.p[M_L])
+    emf = model.p[M_KM] * 0.5 * (x0[1] + x1[1]) * DEG
     return r * (i1 - a * i0) / (1.0 - a) + emf

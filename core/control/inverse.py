@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -22,6 +23,18 @@ from core.plant.params import DEG, UnitParams
 # set by the law from the sample time and kept with the resistance it follows)
 M_J, M_KM, M_R, M_L, M_DU, M_DL, M_FU, M_FL, M_BAND, M_V0, M_DECAY = range(11)
 N_MODEL = 11
+
+
+class PackedModel(NamedTuple):
+    """The inverse model as the compiled kernels read it (one argument, fields by name):
+    the parameter vector indexed by ``M_*`` and the spring maps' rise beyond each edge
+    (offset [deg] → volts [V], as :class:`InverseModel`'s ``rise_*``)."""
+
+    p: np.ndarray
+    above_deg: np.ndarray
+    above_v: np.ndarray
+    below_deg: np.ndarray
+    below_v: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -146,10 +159,8 @@ class InverseModel:
             rise_below_v=rise_below[1] if rise_below else (0.0, kb * to_v),
         )
 
-    def pack(
-        self, h_s: float | None = None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(parameter vector, above offsets, above volts, below offsets, below volts).
+    def pack(self, h_s: float | None = None) -> PackedModel:
+        """The model laid out for the kernels.
 
         With the sample time ``h_s``, ``M_DECAY`` is the armature current's decay over a
         sample at standstill (``e^(-R h / L)``); otherwise 0.
@@ -170,7 +181,7 @@ class InverseModel:
         arr = [np.asarray(x, dtype=np.float64) for x in (
             self.rise_above_deg, self.rise_above_v, self.rise_below_deg, self.rise_below_v
         )]  # fmt: skip
-        return p, arr[0], arr[1], arr[2], arr[3]
+        return PackedModel(p, arr[0], arr[1], arr[2], arr[3])
 
 
 def _response(A: np.ndarray, B: np.ndarray, C: np.ndarray, z: np.ndarray) -> np.ndarray:

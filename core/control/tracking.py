@@ -31,8 +31,9 @@ class TrajectoryTracking:
         self.inverse = inverse
         self.config = TrajectoryConfig.from_law(law, inverse)
         self.record = self.config.record()
-        self.mp, self.ua, self.uv, self.la, self.lv = inverse.pack(law.h_s)
-        self.mp[M_BAND] = max(self.mp[M_BAND], law.feedforward_band_min_deg)
+        self.model = inverse.pack(law.h_s)
+        mp = self.model.p
+        mp[M_BAND] = max(mp[M_BAND], law.feedforward_band_min_deg)
         self.state = new_state()
         #: the error (row 0) and voltage (row 1) windows
         self.windows = np.zeros((2, law.hold_window))
@@ -44,7 +45,8 @@ class TrajectoryTracking:
         self.target_deg = math.nan
         if law.track_resistance and law.current_noise_a > 0:
             self.resistance = ResistanceTracker(inverse.resistance_ohm)
-            self._volts0 = (self.mp.copy(), self.uv.copy(), self.lv.copy())
+            m = self.model
+            self._volts0 = (m.p.copy(), m.above_v.copy(), m.below_v.copy())
 
     @property
     def s(self) -> np.void:
@@ -106,13 +108,13 @@ class TrajectoryTracking:
         """Every voltage of the model in motor volts at the commissioned R, at R now: the
         resistance, static maps and friction, and the armature's decay."""
         mp0, uv0, lv0 = self._volts0
-        self.mp[M_R] = mp0[M_R] * ratio
-        self.mp[M_FU] = mp0[M_FU] * ratio
-        self.mp[M_FL] = mp0[M_FL] * ratio
-        self.uv[:] = uv0 * ratio
-        self.lv[:] = lv0 * ratio
-        r = self.mp[M_R]
-        self.mp[M_DECAY] = math.exp(-r * self.law.h_s / self.inverse.inductance_h)
+        mp = self.model.p
+        mp[M_R] = mp0[M_R] * ratio
+        mp[M_FU] = mp0[M_FU] * ratio
+        mp[M_FL] = mp0[M_FL] * ratio
+        self.model.above_v[:] = uv0 * ratio
+        self.model.below_v[:] = lv0 * ratio
+        mp[M_DECAY] = math.exp(-mp[M_R] * self.law.h_s / self.inverse.inductance_h)
 
     @property
     def resistance_ratio(self) -> float:

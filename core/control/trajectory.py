@@ -52,7 +52,7 @@ import numpy as np
 from numba import njit
 
 from core.control.feedforward import current_demand, feedforward, feedforward_step, spring_voltage
-from core.control.inverse import M_DECAY, M_FL, M_KM, M_L, M_R
+from core.control.inverse import M_DECAY, M_FL, M_KM, M_L, M_R, PackedModel
 from core.control.kernel import C_B_L, C_B_U, C_DZPOS, S_COMP, S_REGION, S_UD, S_V
 from core.control.plan import advance_plan
 from core.plant.params import DEG
@@ -93,16 +93,19 @@ def tick_trajectory(
     Decides the mode, advances the plan and hands the tick to that mode's kernel.
     ``tc``/``ts``: the config and state records (one-element structured arrays);
     ``plans``: ``[Φ | Γ]`` of the step's plan and of the plan after a crossing; ``win``:
-    the error (row 0) and voltage (row 1) windows; the region designs' arrays as in
-    :mod:`core.control.kernel` (row 0 of ``xh`` and ``xi[0]``: the shared observer and
-    integrator; ``kkc``: the observer gains for [angle, current]).
+    the error (row 0) and voltage (row 1) windows; ``mp`` … ``lv``: the fields of the
+    packed inverse model (:class:`~core.control.inverse.PackedModel`) one by one, as a
+    record costs the dispatcher microseconds a call from Python; the region designs'
+    arrays as in :mod:`core.control.kernel` (row 0 of ``xh`` and ``xi[0]``: the shared
+    observer and integrator; ``kkc``: the observer gains for [angle, current]).
     """
     c = tc[0]
     s = ts[0]
+    model = PackedModel(mp, ua, uv, la, lv)
     r = s.target
     dz, b_u, b_l = law_cfg[C_DZPOS], law_cfg[C_B_U], law_cfg[C_B_L]
     k = s.k
-    done, mean_e = _update_modes(y_deg, adapting, s, c, win[0], dz, b_u, b_l, mp, ua, uv, la, lv)
+    done, mean_e = _update_modes(y_deg, adapting, s, c, win[0], dz, b_u, b_l, model)
     quiet = c.measured_current and not adapting
     # the plan's present point; advance it for the next tick (after a crossing it
     # starts again from rest, at the bandwidth of what remains of the step)
@@ -112,16 +115,16 @@ def tick_trajectory(
     if c.cross_band_deg > 0.0 and not adapting:
         dirn = 1.0 if r > dz else -1.0
         i_now = i_meas_a if i_meas_a == i_meas_a else s.i_model
-        _start_crossing(s, c, p_d, i_now, dirn, dz, b_u, b_l, mp)
+        _start_crossing(s, c, p_d, i_now, dirn, dz, b_u, b_l, model.p)
         if s.crossing:
-            return crossing_tick(s, c, y_deg, p_d, i_now, dirn, dz, mp, xh, st)
+            return crossing_tick(s, c, y_deg, p_d, i_now, dirn, dz, model.p, xh, st)
     if s.held:
-        return hold_tick(s, c, mp, st)
+        return hold_tick(s, c, model.p, st)
     if s.positioning:
         i_a = i_meas_a if quiet else math.nan
-        v = position_tick(y_deg, c, s, dz, b_u, b_l, mp, ua, uv, la, lv, i_a)
+        v = position_tick(y_deg, c, s, dz, b_u, b_l, model, i_a)
         st[S_V] = v
-        _track_current(s, c, v, 0.0, mp)
+        _track_current(s, c, v, 0.0, model.p)
         return v
     stuck = done and k >= win.shape[1] and r < dz - c.below_margin_deg
     # a plate static friction holds off target below the dead-zone is moved by the
@@ -129,19 +132,18 @@ def tick_trajectory(
     use_i = quiet and i_meas_a == i_meas_a and not (stuck and abs(mean_e) > c.dither_band_deg)
     pair[0, 0], pair[0, 1], pair[0, 2] = p_d, v_d, a_d
     pair[1, 0], pair[1, 1], pair[1, 2] = s.p, s.v, s.a
-    vff = _feedforward_at(c, pair, j_d, dz, b_u, b_l, mp, ua, uv, la, lv)
+    vff = _feedforward_at(c, pair, j_d, dz, b_u, b_l, model)
     j = 0 if p_d >= dz else 1
-    v = tracking_tick(y_deg, c, vff, j, use_i, p_d, mp, ll, xh, xi)
+    v = tracking_tick(y_deg, c, vff, j, use_i, p_d, model.p, ll, xh, xi)
     if use_i:
-        i_d = current_demand(p_d, v_d, a_d, dz, b_u, b_l, mp, ua, uv, la, lv)
+        i_d = current_demand(p_d, v_d, a_d, dz, b_u, b_l, model)
         observer_tick_current(y_deg - p_d, i_meas_a - i_d, j, co, kkc, xh)
     else:
         observer_tick(y_deg - p_d, j, co, kk, xh)
     vlim = c.voltage_limit_v
     u_obs = v - vff if quiet and c.observe_raw_feedforward else v - min(vlim, max(-vlim, vff))
     observer_predict(u_obs, j, phic if use_i else phi, gam, xh)
-    return _after_tracking(s, c, y_deg, v, vff, v_d, j, k, win[1], dz, b_u, b_l,
-                           mp, ua, uv, la, lv, st)  # fmt: skip
+    return _after_tracking(s, c, y_deg, v, vff, v_d, j, k, win[1], dz, b_u, b_l, model, st)
 
 
 @njit(cache=True, inline="always")
@@ -154,11 +156,7 @@ def _update_modes(
     dz: float,
     b_u: float,
     b_l: float,
-    mp: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
 ) -> tuple[bool, float]:
     """The error window's new sample, then entry to and exit from positioning and the
     hold; returns whether the plan has arrived and the window's mean error [deg]."""
@@ -173,7 +171,7 @@ def _update_modes(
     # observer's ripple works against friction with)
     kband = 0.0 if adapting else c.knock_band_deg
     band = 0.0 if adapting or kband > 0.0 else c.hold_band_deg
-    _update_positioning(s, c, ebuf, k, mean_e, kband, dz, b_u, b_l, mp, ua, uv, la, lv)
+    _update_positioning(s, c, ebuf, k, mean_e, kband, dz, b_u, b_l, model)
     _update_hold(s, c, done, k, ebuf.shape[0], mean_e, spread, band, dz)
     return done, mean_e
 
@@ -205,11 +203,7 @@ def _update_positioning(
     dz: float,
     b_u: float,
     b_l: float,
-    mp: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
 ) -> None:
     """Leave positioning when the plate is off target; enter it below the dead-zone once
     the plan has (nearly) arrived and the plate has stopped (the newer and older halves
@@ -238,8 +232,10 @@ def _update_positioning(
     s.knock_sum = new_half
     s.knock_e0 = math.nan
     if s.knock_amp == 0.0:
-        s.knock_amp = knock_amplitude(c.knock_width, c.h_s, mp, c.knock_gain, c.static_per_kinetic)
-    s.knock_base, _, _ = spring_voltage(r + new_half / half - dz, b_u, b_l, mp, ua, uv, la, lv)
+        s.knock_amp = knock_amplitude(
+            c.knock_width, c.h_s, model.p, c.knock_gain, c.static_per_kinetic
+        )
+    s.knock_base, _, _ = spring_voltage(r + new_half / half - dz, b_u, b_l, model)
 
 
 @njit(cache=True, inline="always")
@@ -392,11 +388,7 @@ def position_tick(
     dz: float,
     b_u: float,
     b_l: float,
-    mp: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
     i_a: float,
 ) -> float:
     """One tick of impulsive positioning of a plate static friction holds off target.
@@ -422,7 +414,7 @@ def position_tick(
     if cnt > c.knock_settle:
         s.knock_sum += y_deg - s.target
     if cnt < c.knock_settle + c.knock_wait:
-        return _hold(s, c, mp, i_a)
+        return _hold(s, c, model.p, i_a)
     e = s.knock_sum / (cnt - c.knock_settle)
     band = c.knock_band_deg
     if s.knock_e0 == s.knock_e0:
@@ -432,11 +424,11 @@ def position_tick(
     if e * s.direction < 0.0:
         band = max(band, c.knock_short_band_deg)
     if abs(e) <= band:
-        return _hold(s, c, mp, i_a)
+        return _hold(s, c, model.p, i_a)
     s.knock_count = 0
     s.knock_sum = 0.0
     # the plate moved a little: the holding voltage at its new angle
-    s.knock_base, _, _ = spring_voltage(s.target + e - dz, b_u, b_l, mp, ua, uv, la, lv)
+    s.knock_base, _, _ = spring_voltage(s.target + e - dz, b_u, b_l, model)
     s.knock_sign = -1.0 if e > 0.0 else 1.0
     s.knock_e0 = e
     s.knock_left = 2 * c.knock_width - 1
@@ -517,19 +509,15 @@ def _feedforward_at(
     dz: float,
     b_u: float,
     b_l: float,
-    mp: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
 ) -> float:
     """The plan's feed-forward voltage [V], unclipped: the continuous inverse at the
     present point (``pair[0]`` with jerk ``j_d``), or with ``discrete_feedforward`` the
     armature's exact step from it to the next point (``pair[1]``)."""
     if c.discrete_feedforward:
-        return feedforward_step(pair[0], pair[1], c.h_s, dz, b_u, b_l, mp, ua, uv, la, lv)
+        return feedforward_step(pair[0], pair[1], c.h_s, dz, b_u, b_l, model)
     p = pair[0]
-    return feedforward(p[0], p[1], p[2], j_d, dz, b_u, b_l, mp, ua, uv, la, lv)[0]
+    return feedforward(p[0], p[1], p[2], j_d, dz, b_u, b_l, model)[0]
 
 
 @njit(cache=True)
@@ -622,11 +610,7 @@ def _after_tracking(
     dz: float,
     b_u: float,
     b_l: float,
-    mp: np.ndarray,
-    ua: np.ndarray,
-    uv: np.ndarray,
-    la: np.ndarray,
-    lv: np.ndarray,
+    model: PackedModel,
     st: np.ndarray,
 ) -> float:
     """Book-keeping of a tracking tick: the voltage window's mean (a later hold's
@@ -639,10 +623,10 @@ def _after_tracking(
     for q in range(nb):
         total += vbuf[q]
     s.v_hold = total / nb
-    _, _, comp = spring_voltage(y_deg - dz, b_u, b_l, mp, ua, uv, la, lv)
+    _, _, comp = spring_voltage(y_deg - dz, b_u, b_l, model)
     s.comp = comp
     s.ff = min(c.voltage_limit_v, max(-c.voltage_limit_v, vff_raw))
-    _track_current(s, c, v, v_d * DEG, mp)
+    _track_current(s, c, v, v_d * DEG, model.p)
     st[S_V] = v
     st[S_REGION] = j
     st[S_UD] = v - comp

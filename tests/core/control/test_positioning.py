@@ -72,7 +72,7 @@ def test_the_knock_amplitude_learns_a_units_larger_static_friction():
     first = knock_amplitude(
         cfg.knock_width,
         cfg.h_s,
-        InverseModel.from_unit(nominal).pack()[0],
+        InverseModel.from_unit(nominal).pack().p,
         cfg.knock_gain,
         STATIC_PER_KINETIC,
     )
@@ -94,7 +94,7 @@ def test_the_first_knock_just_exceeds_the_static_friction_from_the_bands_centre(
     not under 0.8 times it (the simulator's static friction 0.31 V below)."""
     unit = nominal_unit()
     inv = InverseModel.from_unit(unit)
-    p, ua, uv, la, lv = inv.pack()
+    model = inv.pack()
     from core.control.feedforward import spring_voltage
 
     moved = {}
@@ -103,13 +103,13 @@ def test_the_first_knock_just_exceeds_the_static_friction_from_the_bands_centre(
         base = 0.0
         for _ in range(300):  # let it come to rest, then hold it at its band's centre
             base = spring_voltage(
-                drv.true_angle_deg - unit.limp_home_deg, unit.b_u_v, unit.b_l_v, p, ua, uv, la, lv
+                drv.true_angle_deg - unit.limp_home_deg, unit.b_u_v, unit.b_l_v, model
             )[0]
             drv.write(base)
             drv.step()
         assert drv.stuck
         start = drv.true_angle_deg
-        amp = knock_amplitude(2, 1e-3, p, gain, STATIC_PER_KINETIC)
+        amp = knock_amplitude(2, 1e-3, model.p, gain, STATIC_PER_KINETIC)
         for v in (amp, amp, -amp, -amp) + (0.0,) * 30:
             drv.write(base + v)
             drv.step()

@@ -67,7 +67,7 @@ def test_the_inverse_drives_a_frictionless_plate_along_the_trajectory(
     dz, b_u, b_l = unit.limp_home_deg, unit.b_u_v, unit.b_l_v
     drv = SimulatedThrottle(unit, seed=0, noise=False)
     x = np.array([start, 0.0, 0.0, 0.0])
-    hold_v = feedforward(start, 0, 0, 0, dz, b_u, b_l, *model)[0]
+    hold_v = feedforward(start, 0, 0, 0, dz, b_u, b_l, model)[0]
     for _ in range(800):  # settle at the start on the static voltage
         drv.write(hold_v)
         drv.step()
@@ -78,9 +78,9 @@ def test_the_inverse_drives_a_frictionless_plate_along_the_trajectory(
     for _ in range(300):
         x1 = phi @ x + gam * end
         if per_sample:
-            v = feedforward_step(x[:3].copy(), x1[:3].copy(), 1e-3, dz, b_u, b_l, *model)
+            v = feedforward_step(x[:3].copy(), x1[:3].copy(), 1e-3, dz, b_u, b_l, model)
         else:
-            v, _ = feedforward(x[0], x[1], x[2], x[3], dz, b_u, b_l, *model)
+            v, _ = feedforward(x[0], x[1], x[2], x[3], dz, b_u, b_l, model)
         clipped += abs(v) > unit.voltage_limit_v  # the law clips it the same way
         drv.write(float(np.clip(v, -unit.voltage_limit_v, unit.voltage_limit_v)))
         drv.step()
