@@ -21,9 +21,10 @@
 # alike), so without these options the stages below are what gets built. BuildKit (Docker's
 # default builder since 23.0) or podman/buildah: the app stage uses RUN --mount.
 #
-# The dashboard's typed API client (frontend/src/api/schema.d.ts) is generated from
-# frontend/openapi.json and committed, so the frontend stage needs no Python; regenerate
-# both with `bash scripts/frontend.sh gen` when the API changes.
+# The dashboard's typed API client (frontend/src/api/schema.d.ts, not in git) is generated
+# by `npm run build` from the committed frontend/openapi.json, and the telemetry record's
+# type (frontend/src/lib/telemetry.record.ts) is committed, so the frontend stage needs no
+# Python; `bash scripts/frontend.sh gen` regenerates all three from the backend.
 
 ARG PYTHON_IMAGE=python:3.11-slim
 ARG NODE_IMAGE=node:20-slim
