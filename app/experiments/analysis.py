@@ -152,8 +152,7 @@ def build_law(unit: UnitParams, case: LimitCycleCase) -> tuple[ControlLaw, DeadZ
     scale = unit.resistance_at(case.temperature_c) / unit.resistance_ohm
     dz = DeadZone(unit.b_u_v * scale, unit.b_l_v * scale, unit.limp_home_deg + case.offset_deg)
     base = make_law(case.controller, unit, dz, temperature_c=case.temperature_c)
-    config = dataclasses.replace(base.config, compensation=case.compensation)
-    return ControlLaw(base.above, base.below, dz, config, inverse=base.inverse), dz
+    return _case_law(base, dz, case), dz
 
 
 def content_law(content: dict[str, Any], case: LimitCycleCase) -> tuple[ControlLaw, DeadZone]:
@@ -168,8 +167,13 @@ def content_law(content: dict[str, Any], case: LimitCycleCase) -> tuple[ControlL
         float(measured["b_l_v"]),
         float(measured["limp_home_deg"]) + case.offset_deg,
     )
+    return _case_law(base, dz, case), dz
+
+
+def _case_law(base: ControlLaw, dz: DeadZone, case: LimitCycleCase) -> ControlLaw:
+    """``base`` with the dead-zone ``dz`` and the case's compensation."""
     config = dataclasses.replace(base.config, compensation=case.compensation)
-    return ControlLaw(base.above, base.below, dz, config, inverse=base.inverse), dz
+    return ControlLaw(base.above, base.below, dz, config, inverse=base.inverse)
 
 
 def run_limit_cycle_on_content(
@@ -180,16 +184,32 @@ def run_limit_cycle_on_content(
     its overlap band. ``driver_unit`` (an address or a record) is the simulator the case
     runs on, the plant only."""
     law, dz = content_law(content, case)
-    measured_deg = float(content["dead_zone"]["limp_home_deg"])
+    measured = content["dead_zone"]
+    band = float(measured.get("overlap_band_deg") or 0.1)
+    true_deg = float(measured["limp_home_deg"])
+    return _run_case(law, dz, case, driver_unit, serial, true_deg, band)
+
+
+def _run_case(
+    law: ControlLaw,
+    dz: DeadZone,
+    case: LimitCycleCase,
+    driver_unit: Any,
+    serial: str,
+    true_deg: float,
+    band_deg: float,
+) -> LimitCycleResult:
+    """Predict and simulate one case for ``law`` (dead-zone estimate ``dz``) on the
+    simulator ``driver_unit``; ``true_deg`` is the position the estimate is off from,
+    ``band_deg`` the overlap band's half-width."""
     reference = dz.dzpos_deg if case.reference_deg is None else float(case.reference_deg)
     law.check_reference(reference)
-    region, analysis = predict(law, measured_deg, reference)
+    region, analysis = predict(law, true_deg, reference)
     t_s, angle = simulate(driver_unit, law, case, reference)
-    band = float(content["dead_zone"].get("overlap_band_deg") or 0.1)
     return LimitCycleResult(
         case=case,
         unit_serial=serial,
-        true_deg=measured_deg,
+        true_deg=true_deg,
         estimate_deg=dz.dzpos_deg,
         reference_deg=reference,
         region=region,
@@ -197,7 +217,7 @@ def run_limit_cycle_on_content(
         measured=measure_oscillation(angle, t_s[1] - t_s[0]),
         t_s=t_s,
         angle_deg=angle,
-        near_band_deg=max(band, 0.1) + 0.1,
+        near_band_deg=max(band_deg, 0.1) + 0.1,
     )
 
 
@@ -255,21 +275,5 @@ def simulate(
 def run_limit_cycle(unit: UnitParams, case: LimitCycleCase) -> LimitCycleResult:
     """Predict and simulate one case."""
     law, dz = build_law(unit, case)
-    reference = dz.dzpos_deg if case.reference_deg is None else float(case.reference_deg)
-    law.check_reference(reference)
-    region, analysis = predict(law, unit.limp_home_deg, reference)
-    t_s, angle = simulate(unit, law, case, reference)
-    measured = measure_oscillation(angle, t_s[1] - t_s[0])
-    return LimitCycleResult(
-        case=case,
-        unit_serial=unit.serial,
-        true_deg=unit.limp_home_deg,
-        estimate_deg=dz.dzpos_deg,
-        reference_deg=reference,
-        region=region,
-        analysis=analysis,
-        measured=measured,
-        t_s=t_s,
-        angle_deg=angle,
-        near_band_deg=max(unit.overlap_deg / 2.0, 0.1) + 0.1,
-    )
+    band = unit.overlap_deg / 2.0
+    return _run_case(law, dz, case, unit, unit.serial, unit.limp_home_deg, band)
