@@ -1,11 +1,12 @@
 """The trajectory law's settings and its per-tick state, as named records.
 
 :class:`TrajectoryConfig` is frozen: the law's options that concern the trajectory
-(taken from :class:`~core.control.law.LawConfig` by :meth:`TrajectoryConfig.from_law`)
-and the kernel's own tuning (thresholds of the modes, the knock amplitude's learning
-steps) with their defaults. :meth:`TrajectoryConfig.record` packs it into a one-element
-numpy structured array whose fields carry the same names, which is what the compiled
-kernels of :mod:`core.control.trajectory` read (``c.knock_band_deg``).
+(taken from :class:`~core.control.law.LawConfig` by :meth:`TrajectoryConfig.from_law`,
+with no defaults of their own) and the kernel's own tuning (thresholds of the modes,
+the knock amplitude's learning steps) with their defaults. :meth:`TrajectoryConfig.record`
+packs it into a one-element numpy structured array whose fields carry the same names,
+which is what the compiled kernels of :mod:`core.control.trajectory` read
+(``c.knock_band_deg``).
 
 :data:`STATE_DTYPE` is the kernel's state: the plan's present point, the target, the
 mode flags and each mode's own variables (see the field comments). A law holds it as a
@@ -73,22 +74,24 @@ class TrajectoryConfig:
     knock_short_grow : the factor after a knock that left the plate short, off the band
     """
 
-    voltage_limit_v: float = 12.0
-    h_s: float = 1e-3
-    hold_band_deg: float = 0.0
-    hold_release_deg: float = 0.0
-    hold_below_only: bool = False
-    discrete_feedforward: bool = False
-    measured_current: bool = False
-    observe_raw_feedforward: bool = False
-    dither_band_deg: float = 0.0
-    knock_band_deg: float = 0.0
-    knock_width: int = 2
-    knock_wait: int = 8
-    knock_gain: float = 1.0
-    knock_short_band_deg: float = 0.0
-    torque_disturbance: bool = False
-    cross_band_deg: float = 0.0
+    # the law's options (no defaults here: the law's are theirs)
+    voltage_limit_v: float
+    h_s: float
+    hold_band_deg: float
+    hold_release_deg: float
+    hold_below_only: bool
+    discrete_feedforward: bool
+    measured_current: bool
+    observe_raw_feedforward: bool
+    dither_band_deg: float
+    knock_band_deg: float
+    knock_width: int
+    knock_wait: int
+    knock_gain: float
+    knock_short_band_deg: float
+    torque_disturbance: bool
+    cross_band_deg: float
+    # the kernel's tuning
     arrived_deg: float = 1e-3
     arrived_deg_s: float = 0.5
     below_margin_deg: float = 1.0

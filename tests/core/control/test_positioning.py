@@ -14,7 +14,7 @@ from core.control.trajectory_config import TrajectoryConfig
 from core.plant import nominal_unit
 from hardware.simulated import SimulatedThrottle
 
-STATIC_PER_KINETIC = TrajectoryConfig().static_per_kinetic
+STATIC_PER_KINETIC = TrajectoryConfig.static_per_kinetic
 
 
 def _run(law, drv, reference, n):
