@@ -2,18 +2,27 @@
 
 Request bodies forbid unknown fields, so a typo is a 422 naming the field instead of
 being silently ignored. Services return domain records (:mod:`app.services.records`);
-routes turn them into these response models with :func:`shape`.
+routes turn them into these response models with :func:`shape`. A response model whose
+shape is a record's takes its fields from the record (:func:`fields_of`) and states only
+what the API says more: a narrower type, a description, a field of the wire alone.
 """
 
 from __future__ import annotations
 
-from dataclasses import fields
+import functools
+import operator
+import types
+from collections.abc import Callable
+from dataclasses import MISSING, fields
+from dataclasses import Field as DataclassField
 from datetime import datetime
-from typing import Annotated, Any, Literal, TypeVar, get_type_hints
+from typing import Annotated, Any, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
 
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, create_model
 
+from app.services import records
 from app.services.activation import Activation
+from app.services.runtime import LoopHealth, UnitStatus
 from core.metrics import StepSpec
 
 Role = Literal["operator", "engineer", "admin"]
@@ -34,6 +43,65 @@ def shape(model: type[M], record: object) -> M:
     return model.model_validate(record, from_attributes=True)
 
 
+#: each record's (complete) response model, for the fields that nest a record
+_MODELS: dict[type, type[BaseModel]] = {}
+
+
+def fields_of(
+    record: type, *, exclude: tuple[str, ...] = (), all_required: bool = False
+) -> Callable[[type[M]], type[M]]:
+    """Class decorator: the response model with the dataclass ``record``'s fields.
+
+    Each field keeps the record's name, type (a nested record's by its response model)
+    and default, in the record's order, but those the class body declares again: there
+    the body's declaration (a narrower type, a description) stands. The body's other
+    fields follow; ``exclude`` leaves record fields out; ``all_required`` makes every
+    record field required (a record whose defaults are its values, always sent).
+    """
+
+    def build(cls: type[M]) -> type[M]:
+        hints = get_type_hints(record)
+        own = cls.model_fields
+        spec: dict[str, Any] = {}
+        for f in fields(record):
+            if f.name in exclude:
+                continue
+            if f.name in own:
+                spec[f.name] = (own[f.name].annotation, own[f.name])
+            else:
+                default = ... if all_required else _default(f)
+                spec[f.name] = (_as_model(hints[f.name]), default)
+        spec.update({n: (info.annotation, info) for n, info in own.items() if n not in spec})
+        model = create_model(
+            cls.__name__, __base__=cls.__base__, __module__=cls.__module__, __doc__=cls.__doc__,
+            **spec,
+        )  # fmt: skip
+        if not exclude:
+            _MODELS.setdefault(record, model)
+        # to the type checker, the class as its statement declares it
+        return model  # type: ignore[return-value]
+
+    return build
+
+
+def _default(f: DataclassField[Any]) -> Any:
+    if f.default_factory is not MISSING:
+        return Field(default_factory=f.default_factory)
+    return ... if f.default is MISSING else f.default
+
+
+def _as_model(tp: Any) -> Any:
+    """``tp`` with every record in it replaced by its response model."""
+    if isinstance(tp, type) and tp in _MODELS:
+        return _MODELS[tp]
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is list:
+        return list[_as_model(args[0])]  # type: ignore[misc]
+    if origin in (Union, types.UnionType):
+        return functools.reduce(operator.or_, [_as_model(a) for a in args])
+    return tp
+
+
 class Body(BaseModel):
     """Base of request bodies: unknown fields are refused."""
 
@@ -46,19 +114,14 @@ class LoginIn(Body):
     password: str = Field(min_length=1, max_length=1024)
 
 
+@fields_of(records.UserRecord)
 class UserOut(BaseModel):
-    id: int
-    name: str
     role: Role
-    active: bool
-    created_at: datetime
 
 
+@fields_of(records.Login)
 class LoginOut(BaseModel):
-    access_token: str
     token_type: Literal["bearer"] = "bearer"
-    expires_in_s: float
-    user: UserOut
 
 
 class UserCreateIn(Body):
@@ -69,8 +132,8 @@ class UserCreateIn(Body):
     )
 
 
+@fields_of(records.CreatedUser)
 class UserCreatedOut(BaseModel):
-    user: UserOut
     password: str | None = Field(description="the generated password (shown once), else null")
 
 
@@ -90,18 +153,13 @@ class TokenCreateIn(Body):
     expires_in_s: float | None = Field(default=None, gt=0, le=10 * 365 * 86400)
 
 
+@fields_of(records.TokenRecord)
 class TokenOut(BaseModel):
-    id: int
-    user_id: int
-    name: str
-    created_at: datetime
-    last_used_at: datetime | None
-    expires_at: datetime | None
-    revoked_at: datetime | None
+    pass
 
 
+@fields_of(records.CreatedToken)
 class TokenCreatedOut(BaseModel):
-    token: TokenOut
     plaintext: str = Field(description="the token itself; shown only once")
 
 
@@ -127,41 +185,20 @@ class UnitUpdateIn(Body):
     connection_settings: dict[str, Any] | None = None
 
 
+@fields_of(records.UnitRecord)
 class UnitOut(BaseModel):
-    id: int
-    serial: str
-    type: str
     connection_kind: ConnectionKind
-    connection_settings: dict[str, Any]
-    created_at: datetime
-    approved_version: int | None = None
 
 
 # --- parameter sets ---------------------------------------------------------------------
+@fields_of(records.ParameterSetRecord, exclude=("content",))
 class ParameterSetSummary(BaseModel):
-    id: int
-    unit_id: int
-    version: int
     status: SetStatus
-    content_hash: str
-    comment: str
-    source_run_ids: list[int]
-    created_by: str | None
-    created_at: datetime
-    proposed_by: str | None
-    proposed_at: datetime | None
-    approved_by: str | None
-    approved_at: datetime | None
-    rejected_by: str | None
-    rejected_at: datetime | None
-    review_comment: str | None
-    superseded_at: datetime | None
-    superseded_by_id: int | None
-    etag: str
 
 
-class ParameterSetOut(ParameterSetSummary):
-    content: dict[str, Any]
+@fields_of(records.ParameterSetRecord)
+class ParameterSetOut(BaseModel):
+    status: SetStatus
 
 
 class ParameterSetCreateIn(Body):
@@ -187,7 +224,10 @@ class ProposeFromRunIn(Body):
     )
 
 
-class DraftOut(ParameterSetOut):
+# a parameter set (ParameterSetOut's fields) with its merge's notes
+@fields_of(records.ParameterSetRecord)
+class DraftOut(BaseModel):
+    status: SetStatus
     merge_notes: list[str] = Field(
         default_factory=list, description="what the merge dropped, and why"
     )
@@ -206,28 +246,23 @@ class ReviewIn(Body):
     )
 
 
+@fields_of(records.Change)
 class ChangeOut(BaseModel):
-    path: str
     kind: Literal["added", "removed", "changed"]
-    old: Any
-    new: Any
     evidence: bool = Field(default=False, description="an evidence leaf, not a parameter")
     relative: float | None = Field(default=None, description="(new - old) / |old| for numbers")
 
 
+@fields_of(records.Diff)
 class DiffOut(BaseModel):
-    set_id: int
-    version: int
-    base_set_id: int | None
-    base_version: int | None
     changes: list[ChangeOut] = Field(description="parameters first, then evidence; natural order")
     unchanged: int = Field(default=0, description="leaves equal within the tolerance")
     tolerance_rel: float = Field(default=0.0, description="numbers this close are equal")
     tolerance_abs: float = 0.0
 
 
+@fields_of(records.Approval)
 class ApprovalOut(BaseModel):
-    spec_ok: bool
     problems: list[str] = Field(description="why the evidence does not show the spec is met")
     policy: Literal["override", "refuse"] = Field(
         description="override: approving a failing set needs override_reason; refuse: it cannot"
@@ -236,56 +271,30 @@ class ApprovalOut(BaseModel):
     why_not: str | None = Field(default=None, description="why the caller may not")
 
 
+@fields_of(records.Review)
 class ReviewOut(BaseModel):
-    set_id: int
-    version: int
     status: SetStatus
-    proposed_by: str | None
     summary: dict[str, Any] = Field(
         description="battery, limit_cycle, models, margins, sections (origins), problems"
     )
-    approval: ApprovalOut
-    diff: DiffOut
 
 
+@fields_of(records.AuditEventRecord)
 class AuditEventOut(BaseModel):
-    id: int
-    at: datetime
-    actor_name: str
-    actor_role: str
-    action: str
-    unit_id: int | None
-    parameter_set_id: int | None
-    version: int | None
-    old_content_hash: str | None
-    new_content_hash: str | None
-    reason: str | None
-    details: dict[str, Any]
-    event_hash: str
+    pass
 
 
 # --- runs -------------------------------------------------------------------------------
+@fields_of(records.RunRecord)
 class RunOut(BaseModel):
-    id: int
-    unit_id: int
-    kind: str
-    inputs: dict[str, Any]
     status: RunStatus
-    progress_percent: float
-    metrics: dict[str, Any] | None
-    result: dict[str, Any] | None
-    has_trace: bool
-    error: str | None
-    created_at: datetime
-    started_at: datetime | None
-    finished_at: datetime | None
 
 
 # --- service ----------------------------------------------------------------------------
+@fields_of(records.Health)
 class HealthOut(BaseModel):
     status: Literal["ok", "degraded"]
     database: Literal["ok", "unreachable"]
-    version: str
 
 
 class ErrorOut(BaseModel):
@@ -306,35 +315,15 @@ class VoltageIn(Body):
     voltage_v: float = Field(ge=-12.0, le=12.0, description="open-loop motor voltage [V]")
 
 
+@fields_of(LoopHealth)
 class LoopHealthOut(BaseModel):
-    pacing: str
-    period_s: float
-    ticks: int
-    lateness_p50_s: float | None
-    lateness_p99_s: float | None
-    lateness_max_s: float
-    overruns: int
-    longest_overrun_run: int
-    compute_max_s: float
-    granted: list[str]
-    watchdog_trips: int
+    pass
 
 
+@fields_of(UnitStatus)
 class UnitStatusOut(BaseModel):
-    unit_id: int
-    connected: bool
-    alive: bool
-    pid: int | None
-    mode: str | None = None
-    faults: list[str] = Field(default_factory=list)
-    fault_message: str | None = None
-    reference_deg: float | None = None
-    voltage_v: float | None = None
-    has_law: bool = False
     law_version: int | None = Field(default=None, description="counts the laws set_law installed")
     responding: bool = Field(default=True, description="False: the worker did not answer")
-    crash: str | None = None
-    health: LoopHealthOut | None = None
     last_stall: str | None = Field(
         default=None, description="the loop's most recent recorded stall and its cause"
     )
@@ -347,17 +336,11 @@ class RolesOut(BaseModel):
     permissions: dict[str, Role] = Field(description="action → the lowest role allowed to do it")
 
 
-def model_of(record: type, name: str, doc: str | None = None) -> type[BaseModel]:
-    """A response model with a dataclass's fields (same names and types, all required),
-    for records whose response shape is exactly their own."""
-    hints = get_type_hints(record)
-    spec: dict[str, Any] = {f.name: (hints[f.name], ...) for f in fields(record)}
-    return create_model(name, __doc__=doc, **spec)
+@fields_of(Activation)
+class ActivationOut(BaseModel):
+    pass
 
 
-#: what an activation installed (:class:`app.services.activation.Activation`)
-ActivationOut = model_of(Activation, "ActivationOut")
-#: the SPEC §2 step specification (:class:`core.metrics.StepSpec`)
-StepSpecOut = model_of(
-    StepSpec, "StepSpecOut", "The SPEC §2 step specification's numbers (see core.metrics.StepSpec)."
-)
+@fields_of(StepSpec, all_required=True)
+class StepSpecOut(BaseModel):
+    """The SPEC §2 step specification's numbers (see core.metrics.StepSpec)."""
