@@ -90,14 +90,12 @@ def tick_trajectory(
 ) -> float:
     """One tick of the trajectory-tracking law: measured angle in, motor voltage out.
 
-    Decides the mode, advances the plan and hands the tick to that mode's kernel.
-    ``tc``/``ts``: the config and state records (one-element structured arrays);
-    ``plans``: ``[Φ | Γ]`` of the step's plan and of the plan after a crossing; ``win``:
-    the error (row 0) and voltage (row 1) windows; ``mp`` … ``lv``: the fields of the
-    packed inverse model (:class:`~core.control.inverse.PackedModel`) one by one, as a
-    record costs the dispatcher microseconds a call from Python; the region designs'
-    arrays as in :mod:`core.control.kernel` (row 0 of ``xh`` and ``xi[0]``: the shared
-    observer and integrator; ``kkc``: the observer gains for [angle, current]).
+    Decides the mode, advances the plan and hands the tick to that mode's kernel. ``tc``/``ts``:
+    config and state records; ``plans``: ``[Φ | Γ]`` of the step's plan and of the plan after a
+    crossing; ``win``: the error and voltage windows (rows 0, 1); ``mp`` … ``lv``: the fields of
+    a :class:`~core.control.inverse.PackedModel` (a record argument costs the dispatcher µs);
+    the region designs' arrays as in :mod:`core.control.kernel` (``xh[0]``, ``xi[0]``: the
+    shared observer and integrator; ``kkc``: the observer gains for [angle, current]).
     """
     c = tc[0]
     s = ts[0]
