@@ -567,11 +567,7 @@ class ControlLaw:
             self._cfg,
             tr.record,
             tr.plans,
-            tr.mp,
-            tr.ua,
-            tr.uv,
-            tr.la,
-            tr.lv,
+            *tr.model,
             self._phi,
             self._gam,
             self._co,
@@ -651,7 +647,7 @@ class ControlLaw:
         tr = self._tracking
         if tr is None or not (self.config.torque_disturbance and self.measures_current):
             return 1.0
-        return 1.0 + float(self._ll[j, 2]) / float(tr.mp[M_R])
+        return 1.0 + float(self._ll[j, 2]) / float(tr.model.p[M_R])
 
     def _bumpless(
         self, j: int, held_change_v: float, before: _FeedbackState, *, restart: bool
