@@ -316,7 +316,7 @@ class ControlLaw:
     inverse: InverseModel | None = None
     #: designs at other armature resistances, as (ratio to the inverse model's R, above,
     #: below): the law switches to the nearest when it tracks the resistance
-    resistance_schedule: tuple[tuple[float, LqgGains, LqgGains], ...] = ()
+    resistance_schedule: tuple[tuple[float, Gains, Gains], ...] = ()
 
     def __post_init__(self) -> None:
         n = self.above.model.A.shape[0]

@@ -26,8 +26,8 @@ import numpy as np
 import scipy.linalg
 
 from core.control.inverse import InverseModel
-from core.control.law import ControlLaw, DeadZone, LawConfig
-from core.design.lqg import LqgDesign, LqgGains, design_lqg, lqg_gains
+from core.control.law import ControlLaw, DeadZone, Gains, LawConfig
+from core.design.lqg import LqgDesign, design_lqg, lqg_gains
 from core.design.model import DiscreteModel, make_model
 
 DEG = math.pi / 180.0
@@ -210,13 +210,18 @@ def resistance_schedule(
     weights: Mapping[str, Mapping[str, float]],
     offset_deg: float = LINEARISATION_OFFSET_DEG,
     ratios: tuple[float, ...] | None = None,
-) -> tuple[tuple[float, LqgGains, LqgGains], ...]:
+    own: tuple[LqgDesign, LqgDesign] | None = None,
+) -> tuple[tuple[float, Gains, Gains], ...]:
     """The tuned designs re-done on the physical model at each armature resistance
-    ratio (what temperature changes), for a law that tracks the resistance."""
+    ratio (what temperature changes), for a law that tracks the resistance; at ratio 1
+    the law's ``own`` designs when given."""
     from core.control.factory import tuned_weights
 
-    out = []
+    out: list[tuple[float, Gains, Gains]] = []
     for ratio in ratios or schedule_ratios():
+        if ratio == 1.0 and own is not None:
+            out.append((ratio, *own))
+            continue
         at_ratio = inverse.at_resistance_ratio(ratio)
         above, below = (
             lqg_gains(linearize(at_ratio, side, offset_deg, 1e-3), tuned_weights(weights[side]))
@@ -405,7 +410,9 @@ def law_from_content(content: Mapping[str, Any]) -> ControlLaw:
     if isinstance(guard, int | float) and not isinstance(guard, bool) and guard > 0:
         config = replace(config, guard_band_deg=float(guard))
     schedule = (
-        resistance_schedule(inverse, weights, linearised_at) if config.track_resistance else ()
+        resistance_schedule(inverse, weights, linearised_at, own=designs)
+        if config.track_resistance
+        else ()
     )
     try:
         return ControlLaw(

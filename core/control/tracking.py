@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from core.control.feedforward import spring_voltage
-from core.control.inverse import M_BAND, M_DECAY, M_FL, M_FU, M_R, InverseModel
+from core.control.inverse import M_BAND, InverseModel, PackedModel
 from core.control.plan import plan_matrices, trajectory_bandwidth
 from core.control.resistance import ResistanceTracker
 from core.control.trajectory_config import STATE_DTYPE, TrajectoryConfig, new_state
@@ -32,9 +32,7 @@ class TrajectoryTracking:
         self.inverse = inverse
         self.config = TrajectoryConfig.from_law(law, inverse)
         self.record = self.config.record()
-        self.model = inverse.pack(law.h_s)
-        mp = self.model.p
-        mp[M_BAND] = max(mp[M_BAND], law.feedforward_band_min_deg)
+        self.model = self._packed(inverse)
         self.state = new_state()
         #: the error (row 0) and voltage (row 1) windows
         self.windows = np.zeros((2, law.hold_window))
@@ -46,8 +44,12 @@ class TrajectoryTracking:
         self.target_deg = math.nan
         if law.track_resistance and law.current_noise_a > 0:
             self.resistance = ResistanceTracker(inverse.resistance_ohm)
-            m = self.model
-            self._volts0 = (m.p.copy(), m.above_v.copy(), m.below_v.copy())
+
+    def _packed(self, inverse: InverseModel) -> PackedModel:
+        """``inverse`` laid out for the kernels, the band at least the law's minimum."""
+        model = inverse.pack(self.law.h_s)
+        model.p[M_BAND] = max(model.p[M_BAND], self.law.feedforward_band_min_deg)
+        return model
 
     @property
     def s(self) -> np.void:
@@ -112,16 +114,11 @@ class TrajectoryTracking:
         return float(v)
 
     def rescale(self, ratio: float) -> None:
-        """Every voltage of the model in motor volts at the commissioned R, at R now: the
-        resistance, static maps and friction, and the armature's decay."""
-        mp0, uv0, lv0 = self._volts0
-        mp = self.model.p
-        mp[M_R] = mp0[M_R] * ratio
-        mp[M_FU] = mp0[M_FU] * ratio
-        mp[M_FL] = mp0[M_FL] * ratio
-        self.model.above_v[:] = uv0 * ratio
-        self.model.below_v[:] = lv0 * ratio
-        mp[M_DECAY] = math.exp(-mp[M_R] * self.law.h_s / self.inverse.inductance_h)
+        """The model at ``ratio`` times the commissioned R (what scales with it:
+        :meth:`InverseModel.at_resistance_ratio`), written into the kernels' arrays."""
+        for now, scaled in zip(self.model, self._packed(self.inverse.at_resistance_ratio(ratio)),
+                               strict=True):  # fmt: skip
+            now[:] = scaled
 
     @property
     def resistance_ratio(self) -> float:
