@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import abc
 import enum
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 
 class FaultFlag(enum.IntFlag):
@@ -28,9 +27,11 @@ class FaultFlag(enum.IntFlag):
     DRIVER_DISABLED = enum.auto()
 
 
-@dataclass(frozen=True, slots=True)
-class Sample:
+class Sample(NamedTuple):
     """One sample of a throttle unit as a driver reads it.
+
+    A named tuple rather than a frozen dataclass: a realtime loop builds one per unit
+    every millisecond, and a tuple is built in a tenth of the time.
 
     Attributes
     ----------

@@ -48,7 +48,84 @@ from core.plant.dynamics import (
 from core.plant.params import DEG
 from hardware.base import DriverDisabledError, FaultFlag, Sample, ThrottleDriver
 
-_NOISE_BLOCK = 4096
+#: samples of sensor noise drawn at a time: small, so the sample that draws the next
+#: block costs tens of microseconds, not a millisecond (the stream is the same for any
+#: block size: the generator draws sample after sample)
+_NOISE_BLOCK = 256
+# the fault bits as plain ints: an IntFlag operation costs microseconds, a sample's budget
+_DRIVER_DISABLED = int(FaultFlag.DRIVER_DISABLED)
+_SENSOR1_OUT_OF_RANGE = int(FaultFlag.SENSOR1_OUT_OF_RANGE)
+_SENSOR2_OUT_OF_RANGE = int(FaultFlag.SENSOR2_OUT_OF_RANGE)
+_OVERCURRENT = int(FaultFlag.OVERCURRENT)
+_SUPPLY_LOW = int(FaultFlag.SUPPLY_LOW)
+#: a potentiometer reading within this share of its travel's span beyond either stop is
+#: still in range (the stops' own tolerance)
+_RANGE_MARGIN = 0.01
+#: below this share of the nominal supply the driver reports SUPPLY_LOW
+_SUPPLY_LOW_SHARE = 0.75
+
+
+@dataclass(frozen=True, slots=True)
+class _SensorChain:
+    """The unit's sensor chain as ``read`` applies it every sample, taken from the unit
+    once: the potentiometers' scaling and bow, the ADC, the in-range windows and the
+    driver's fault thresholds."""
+
+    offset1_v: float
+    slope1_v_per_deg: float
+    offset2_v: float
+    slope2_v_per_deg: float
+    bow_deg: float
+    gain2_error: float
+    lower_deg: float
+    span_deg: float
+    adc_min_v: float
+    adc_lsb_v: float
+    adc_top: int
+    lo1_v: float
+    hi1_v: float
+    lo2_v: float
+    hi2_v: float
+    current_limit_a: float
+    supply_low_v: float
+
+    @classmethod
+    def of(cls, u: UnitParams) -> _SensorChain:
+        windows = []
+        for offset, slope in (
+            (u.sensor1_offset_v, u.sensor1_slope_v_per_deg),
+            (u.sensor2_offset_v, u.sensor2_slope_v_per_deg),
+        ):
+            a, b = offset + slope * u.lower_stop_deg, offset + slope * u.upper_stop_deg
+            lo, hi = min(a, b), max(a, b)
+            margin = _RANGE_MARGIN * (hi - lo)
+            windows += [lo - margin, hi + margin]
+        lo1, hi1, lo2, hi2 = windows
+        return cls(
+            u.sensor1_offset_v,
+            u.sensor1_slope_v_per_deg,
+            u.sensor2_offset_v,
+            u.sensor2_slope_v_per_deg,
+            u.sensor_bow_deg,
+            u.sensor2_gain_error,
+            u.lower_stop_deg,
+            u.upper_stop_deg - u.lower_stop_deg,
+            u.adc_min_v,
+            u.adc_lsb_v,
+            (1 << u.adc_bits) - 1,
+            lo1,
+            hi1,
+            lo2,
+            hi2,
+            u.current_limit_a - 1e-9,
+            _SUPPLY_LOW_SHARE * u.supply_v,
+        )
+
+    def convert(self, v: float) -> float:
+        """The ADC: ``v`` quantised to its LSB and clipped to its range [V]."""
+        counts = round((v - self.adc_min_v) / self.adc_lsb_v)
+        counts = 0 if counts < 0 else self.adc_top if counts > self.adc_top else counts
+        return self.adc_min_v + counts * self.adc_lsb_v
 
 
 class SensorFault(enum.Enum):
@@ -104,7 +181,7 @@ class SimulatedThrottle(ThrottleDriver):
         )
         self._rng = np.random.default_rng(self.seed)
         self._noise_sigma_deg = self.unit.noise_amplitude_deg / 3.0
-        self._noise = np.empty((0, 2))
+        self._noise: list[tuple[float, float]] = []
         self._noise_pos = 0
         self._tick_noise: tuple[float, float] | None = None
         self._x = np.zeros(N_STATE)
@@ -119,11 +196,12 @@ class SimulatedThrottle(ThrottleDriver):
         self._applied_v = 0.0
         self.supply_v = self.unit.supply_v
         self._sensor_faults: dict[int, _SensorFaultState] = {}
+        self._chain = _SensorChain.of(self.unit)
         u = self.unit
         self._current_sense = u.current_noise_a != 0.0 or u.current_offset_a != 0.0
         self._current_rng = np.random.default_rng([self.seed & 0xFFFFFFFF, 1])
         self._tick_current_noise: float | None = None
-        self._current_noise = np.empty(0)
+        self._current_noise: list[float] = []
         self._current_noise_pos = 0
         self._x[X_THETA_M] = self._x[X_THETA]
 
@@ -156,6 +234,7 @@ class SimulatedThrottle(ThrottleDriver):
         return self._limited(v)
 
     def read(self) -> Sample:
+        c = self._chain
         theta = self._measured_deg
         if not self.noise:
             n1 = n2 = 0.0
@@ -164,49 +243,51 @@ class SimulatedThrottle(ThrottleDriver):
             if self._tick_noise is None:
                 self._tick_noise = self._next_noise()
             n1, n2 = self._tick_noise
-        u = self.unit
         theta1 = theta2 = theta
-        if u.sensor_bow_deg != 0.0:
-            span = u.upper_stop_deg - u.lower_stop_deg
-            theta1 = theta + u.sensor_bow_deg * math.sin(
-                math.pi * (theta - u.lower_stop_deg) / span
-            )
-        if u.sensor2_gain_error != 0.0:
-            theta2 = theta * (1.0 + u.sensor2_gain_error)
-        v1 = u.sensor1_offset_v + u.sensor1_slope_v_per_deg * (theta1 + n1)
-        v2 = u.sensor2_offset_v + u.sensor2_slope_v_per_deg * (theta2 + n2)
-        v1 = self._sensor_fault(1, v1)
-        v2 = self._sensor_fault(2, v2)
-        v1, v2 = self._adc(v1), self._adc(v2)
-        faults = FaultFlag.NONE
+        if c.bow_deg != 0.0:
+            theta1 = theta + c.bow_deg * math.sin(math.pi * (theta - c.lower_deg) / c.span_deg)
+        if c.gain2_error != 0.0:
+            theta2 = theta * (1.0 + c.gain2_error)
+        v1 = c.offset1_v + c.slope1_v_per_deg * (theta1 + n1)
+        v2 = c.offset2_v + c.slope2_v_per_deg * (theta2 + n2)
+        if self._sensor_faults:
+            v1 = self._sensor_fault(1, v1)
+            v2 = self._sensor_fault(2, v2)
+        v1, v2 = c.convert(v1), c.convert(v2)
+        bits = 0
         if not self._enabled:
-            faults |= FaultFlag.DRIVER_DISABLED
-        if not self._in_range(1, v1):
-            faults |= FaultFlag.SENSOR1_OUT_OF_RANGE
-        if not self._in_range(2, v2):
-            faults |= FaultFlag.SENSOR2_OUT_OF_RANGE
+            bits |= _DRIVER_DISABLED
+        if not c.lo1_v <= v1 <= c.hi1_v:
+            bits |= _SENSOR1_OUT_OF_RANGE
+        if not c.lo2_v <= v2 <= c.hi2_v:
+            bits |= _SENSOR2_OUT_OF_RANGE
         current = float(self._x[X_I])
-        if abs(current) >= u.current_limit_a - 1e-9:
-            faults |= FaultFlag.OVERCURRENT
+        if abs(current) >= c.current_limit_a:
+            bits |= _OVERCURRENT
         if self._current_sense:
-            if self._tick_current_noise is None:
-                self._tick_current_noise = (
-                    self._next_current_noise() if u.current_noise_a > 0.0 and self.noise else 0.0
-                )
-            current += u.current_offset_a + self._tick_current_noise
-        if self.supply_v < 0.75 * u.supply_v:
-            faults |= FaultFlag.SUPPLY_LOW
+            current += self._sensed_current_error()
+        if self.supply_v < c.supply_low_v:
+            bits |= _SUPPLY_LOW
         return Sample(
-            t_s=self.t_s,
-            sensor1_v=v1,
-            sensor2_v=v2,
-            sensor1_deg=u.sensor1_deg_from_v(v1),
-            sensor2_deg=u.sensor2_deg_from_v(v2),
-            current_a=current,
-            supply_v=self.supply_v,
-            applied_v=self._applied_v,
-            faults=faults,
+            self.t_s,
+            v1,
+            v2,
+            (v1 - c.offset1_v) / c.slope1_v_per_deg,
+            (v2 - c.offset2_v) / c.slope2_v_per_deg,
+            current,
+            self.supply_v,
+            self._applied_v,
+            FaultFlag(bits) if bits else FaultFlag.NONE,
         )
+
+    def _sensed_current_error(self) -> float:
+        """The current sense's offset and this sample's noise [A]."""
+        u = self.unit
+        if self._tick_current_noise is None:
+            self._tick_current_noise = (
+                self._next_current_noise() if u.current_noise_a > 0.0 and self.noise else 0.0
+            )
+        return u.current_offset_a + self._tick_current_noise
 
     def step(self) -> None:
         self._tick_noise = None
@@ -234,7 +315,7 @@ class SimulatedThrottle(ThrottleDriver):
         driver's state advances as if ``write``/``step`` had been called per sample.
         """
         u = np.asarray(voltages_v, dtype=np.float64)
-        lim = min(self.unit.voltage_limit_v, self.supply_v)
+        lim = self._voltage_limit_v
         u = np.clip(u, -lim, lim) if self._enabled else np.zeros_like(u)
         theta = np.empty_like(u)
         current = np.empty_like(u)
@@ -350,33 +431,38 @@ class SimulatedThrottle(ThrottleDriver):
         self.supply_v = self.unit.supply_v
 
     # --- internals ------------------------------------------------------------------
+    @property
+    def supply_v(self) -> float:
+        """The supply voltage [V]: with the unit's own limit, it limits the motor voltage."""
+        return self._supply_v
+
+    @supply_v.setter
+    def supply_v(self, value: float) -> None:
+        self._supply_v = float(value)
+        self._voltage_limit_v = min(self.unit.voltage_limit_v, self._supply_v)
+
     def _limited(self, v: float) -> float:
-        lim = min(self.unit.voltage_limit_v, self.supply_v)
-        return max(-lim, min(lim, v))
+        lim = self._voltage_limit_v
+        return -lim if v < -lim else lim if v > lim else v
 
     def _next_noise(self) -> tuple[float, float]:
-        if self._noise_pos >= self._noise.shape[0]:
-            self._noise = self._rng.normal(0.0, self._noise_sigma_deg, size=(_NOISE_BLOCK, 2))
+        if self._noise_pos >= len(self._noise):
+            block = self._rng.normal(0.0, self._noise_sigma_deg, size=(_NOISE_BLOCK, 2))
+            self._noise = [(a, b) for a, b in block.tolist()]  # Python floats: cheap to index
             self._noise_pos = 0
         row = self._noise[self._noise_pos]
         self._noise_pos += 1
-        return float(row[0]), float(row[1])
+        return row
 
     def _next_current_noise(self) -> float:
-        if self._current_noise_pos >= self._current_noise.shape[0]:
+        if self._current_noise_pos >= len(self._current_noise):
             sigma = self.unit.current_noise_a
-            self._current_noise = self._current_rng.normal(0.0, sigma, size=_NOISE_BLOCK)
+            block = self._current_rng.normal(0.0, sigma, size=_NOISE_BLOCK)
+            self._current_noise = block.tolist()
             self._current_noise_pos = 0
-        value = float(self._current_noise[self._current_noise_pos])
+        value = self._current_noise[self._current_noise_pos]
         self._current_noise_pos += 1
         return value
-
-    def _adc(self, v: float) -> float:
-        u = self.unit
-        lsb = u.adc_lsb_v
-        counts = round((v - u.adc_min_v) / lsb)
-        counts = max(0, min((1 << u.adc_bits) - 1, counts))
-        return u.adc_min_v + counts * lsb
 
     def _sensor_fault(self, sensor: int, v: float) -> float:
         f = self._sensor_faults.get(sensor)
@@ -387,15 +473,3 @@ class SimulatedThrottle(ThrottleDriver):
         if f.kind is SensorFault.OPEN:
             return self.unit.adc_min_v
         return self.unit.adc_max_v
-
-    def _in_range(self, sensor: int, v: float) -> bool:
-        u = self.unit
-        if sensor == 1:
-            a = u.sensor1_offset_v + u.sensor1_slope_v_per_deg * u.lower_stop_deg
-            b = u.sensor1_offset_v + u.sensor1_slope_v_per_deg * u.upper_stop_deg
-        else:
-            a = u.sensor2_offset_v + u.sensor2_slope_v_per_deg * u.lower_stop_deg
-            b = u.sensor2_offset_v + u.sensor2_slope_v_per_deg * u.upper_stop_deg
-        lo, hi = min(a, b), max(a, b)
-        margin = 0.01 * (hi - lo)
-        return lo - margin <= v <= hi + margin

@@ -37,6 +37,7 @@ _NAN = math.nan
 _DISABLED = int(FaultFlag.DRIVER_DISABLED)
 _BUS = int(FaultFlag.BUS_CRC | FaultFlag.BUS_COUNTER | FaultFlag.BUS_TIMEOUT)
 _NOT_GENERIC = _DISABLED | _BUS  # bus faults go through the supervisor, at once
+_WATCHDOG = int(RuntimeFault.WATCHDOG)  # an IntFlag operation costs microseconds per tick
 _MODES = {"off": Mode.OFF, "voltage": Mode.VOLTAGE, "closed_loop": Mode.CLOSED_LOOP}
 
 
@@ -190,7 +191,7 @@ class UnitLoop:
         t_s = s1 = s2 = cur = _NAN
         dfaults = 0
         try:
-            if self._hdr[L.H_FORCE_DISABLE] and not self.faults & RuntimeFault.WATCHDOG:
+            if self._hdr[L.H_FORCE_DISABLE] and not self.faults & _WATCHDOG:
                 self._latch(RuntimeFault.WATCHDOG, "watchdog: heartbeat stalled, motor forced off")
             s = drv.read()
             t_s, s1, s2, cur = s.t_s, s.sensor1_deg, s.sensor2_deg, s.current_a
@@ -208,7 +209,7 @@ class UnitLoop:
                 self._fault_ticks = 0
             mode = self.mode
             ref_active = False
-            if mode != Mode.OFF:
+            if mode is not Mode.OFF:
                 law = self.law
                 takes_current = getattr(law, "measures_current", False)
                 if self._law_reset_pending and law is not None:
@@ -216,9 +217,9 @@ class UnitLoop:
                     law.reset(s1)
                     if self.reference_deg != self.reference_deg:
                         self.reference_deg = s1
-                if mode == Mode.VOLTAGE:
+                if mode is Mode.VOLTAGE:
                     cmd_v = self.voltage_v
-                elif mode == Mode.CLOSED_LOOP:
+                elif mode is Mode.CLOSED_LOOP:
                     ref = self.reference_deg
                     ref_active = True
                     cmd_v = (
@@ -241,9 +242,9 @@ class UnitLoop:
             self._hdr[L.H_SAFETY_ASSUMED] = sup.assumed
             if new:
                 self._latch_safety(new, dfaults)  # motor off; the record keeps the command
-            elif mode != Mode.OFF:
+            elif mode is not Mode.OFF:
                 applied = drv.write(cmd_v)
-                if law is not None and (mode == Mode.CLOSED_LOOP or not self._exp_target_voltage):
+                if law is not None and (mode is Mode.CLOSED_LOOP or not self._exp_target_voltage):
                     tel = getattr(law, "telemetry", None)
                     if tel:
                         n = len(tel)
@@ -286,7 +287,7 @@ class UnitLoop:
             self._ring_q[slot * self._words] = published
             self.seq = published + 1
             self._hdr[L.H_HEAD] = self.seq
-        if self.mode == Mode.EXPERIMENT:
+        if self.mode is Mode.EXPERIMENT:
             k = self._exp_k
             self._pack(self._exp_buf, k * self._size, *record)
             self._exp_q[k * self._words] = published
