@@ -8,13 +8,13 @@ tick compute time. Lateness is wake time minus deadline, histogrammed in 1 µs b
 
 Idle:   .venv/bin/python bench/loop_jitter.py [--duration-s 60]
 Units:  .venv/bin/python bench/loop_jitter.py --units 1,4,16 [--duration-s 20]
-        for each N: N simulated units in one worker group (one SCHED_FIFO process on
-        one realtime CPU; every other unit in closed loop on the thesis law, the rest
-        open loop), every ring read at 20 Hz as a streamer would; a table of lateness
-        p50/p99/max, overruns and the longest run of consecutive overruns per unit and
-        overall, after the tick budget: the share of a unit's tick taken by the
-        simulator's step, the law and the ring write, checked against the configured
-        units per core (``Settings.runtime_units_per_core``).
+        for each N: N simulated units in one worker group of N slots (one SCHED_FIFO
+        process on one realtime CPU; every other unit in closed loop on the thesis law,
+        the rest open loop), every ring read at 20 Hz as a streamer would; a table of
+        lateness p50/p99/max, overruns and the longest run of consecutive overruns per
+        unit and overall, after the tick budget: the share of a unit's tick taken by the
+        simulator's step, the law and the ring write, checked against the slot a unit
+        has at the configured units per core (``Settings.runtime_units_per_core``).
 Loaded: .venv/bin/python bench/loop_jitter.py --loaded [--duration-s 60]
         starts the app (uvicorn, loopback, temp data dir, realtime pacing) with one
         simulated unit connected, measures that unit's worker idle, then while a load
@@ -44,6 +44,7 @@ from app.runtime import (
     TelemetrySegment,
     UnitRuntime,
 )
+from app.runtime.pacing import SLOT_SPREAD_SHARE
 from app.runtime.stalls import StallRecord
 
 STALL_THRESHOLD_S = RuntimeConfig().stall_threshold_s
@@ -336,8 +337,7 @@ def run_loaded(duration_s: float) -> tuple[JitterResult, JitterResult]:
 
 
 # --- several units in one worker group ------------------------------------------------
-#: the lateness the last unit of a full group may see from the ticks before it [s]
-#: (the issue's target: p99 <= 200 µs with 16 units)
+#: the p99 lateness a unit of a full group may see [s] (the target with 16 units)
 LATENESS_TARGET_S = 200e-6
 #: the closed-loop units' reference [deg]
 REFERENCE_DEG = 30.0
@@ -369,9 +369,9 @@ class TickBudget:
 
     def lines(self, units_per_core: int) -> list[str]:
         per_unit = max(self.tick_open_s, self.tick_closed_s)
-        used = units_per_core * per_unit
-        verdict = "within" if used <= LATENESS_TARGET_S else "EXCEEDS"
-        derived = max(1, int(LATENESS_TARGET_S // per_unit))
+        slot = slot_width_s(units_per_core)
+        verdict = "fits" if per_unit <= slot else "OVERRUNS"
+        fits = max(1, int(RuntimeConfig().period_s * SLOT_SPREAD_SHARE // per_unit))
         return [
             f"tick budget per unit: simulator step {self.sim_step_s * 1e6:.1f} µs, law "
             f"{self.law_s * 1e6:.1f} µs, ring write + supervisor "
@@ -379,11 +379,16 @@ class TickBudget:
             f"{self.tick_open_s * 1e6:.1f} µs, closed loop {self.tick_closed_s * 1e6:.1f} µs "
             f"(the simulator's share of an open-loop tick "
             f"{self.sim_step_s / self.tick_open_s:.0%})",
-            f"units per core {units_per_core} x {per_unit * 1e6:.1f} µs = {used * 1e6:.0f} µs "
-            f"of ticks after each wake-up: {verdict} the {LATENESS_TARGET_S * 1e6:.0f} µs "
-            f"lateness target of the last unit (the target allows {derived} unit(s) per core "
-            "at this cost)",
+            f"units per core {units_per_core}: a slot of {slot * 1e6:.1f} µs per unit "
+            f"({SLOT_SPREAD_SHARE:.0%} of the period over {units_per_core} slots); a "
+            f"{per_unit * 1e6:.1f} µs tick {verdict} it (at this cost the slots allow "
+            f"{fits} unit(s) per core without a member delaying the next)",
         ]
+
+
+def slot_width_s(units: int) -> float:
+    """The slot a member of a group of ``units`` has for its tick [s]."""
+    return RuntimeConfig().period_s * SLOT_SPREAD_SHARE / units
 
 
 def tick_budget(cpu: int | None = None) -> TickBudget:
@@ -594,12 +599,12 @@ def run_units(counts: list[int], duration_s: float) -> dict[int, list[UnitRow]]:
         for row in rows if n > 1 else rows[-1:]:
             print(row.line())
         if n > 1:
-            spacing = (rows[-2].p50_s - rows[0].p50_s) / (n - 1)
-            fits = max(1, int(LATENESS_TARGET_S // spacing)) if spacing > 0 else n
-            print(f"  a unit's share of the group's tick (median lateness of the last unit "
-                  f"minus the first's, over {n - 1}): {spacing * 1e6:.1f} µs; at this share "
-                  f"the {LATENESS_TARGET_S * 1e6:.0f} µs target allows {fits} unit(s) per "
-                  "core")  # fmt: skip
+            worst = max(rows[:-1], key=lambda r: r.p99_s)
+            verdict = "meets" if rows[-1].p99_s <= LATENESS_TARGET_S else "MISSES"
+            print(f"  each unit in its own slot of {slot_width_s(n) * 1e6:.1f} µs; the worst "
+                  f"unit's p99 {worst.p99_s * 1e6:.0f} µs ({worst.label}); all units' p99 "
+                  f"{rows[-1].p99_s * 1e6:.0f} µs {verdict} the "
+                  f"{LATENESS_TARGET_S * 1e6:.0f} µs target")  # fmt: skip
     print("\nsummary (all units):")
     print(f"{'N':>4} {'p50 µs':>8} {'p99 µs':>8} {'max µs':>8} {'overruns':>8} {'run':>4}")
     for n, rows in out.items():

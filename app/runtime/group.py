@@ -2,11 +2,13 @@
 
 A busy-waiting SCHED_FIFO process owns its CPU, so a station runs one such process per
 CPU it may own and puts several units in it: a group. Its control thread (the process's
-main thread, pinned and SCHED_FIFO) ticks every member once per period on a shared
-deadline (:class:`app.runtime.pacing.GroupPacer`). Each member keeps everything a
-one-unit worker has: its own driver, law, :class:`~app.runtime.loop.UnitLoop`, command
-pipe and event pipe, shared-memory ring and header, heartbeat (so its own watchdog in
-the app), latched faults and law preparer. A fault in one member turns only that
+main thread, pinned and SCHED_FIFO) ticks every member once per period, each in a slot
+of its own (:class:`app.runtime.pacing.GroupPacer`: the capacity's slots spread over the
+period, so a member's deadline does not wait for every other member's tick). Each
+member keeps everything a one-unit worker has: its own driver, law,
+:class:`~app.runtime.loop.UnitLoop`, command pipe and event pipe, shared-memory ring
+and header, heartbeat (so its own watchdog in the app), latched faults and law
+preparer. A fault in one member turns only that
 member's motor off; a member that stops leaves between two ticks; a crash of the whole
 process ends every member's event pipe, so each member's handle reports the crash and
 each member's watchdog has already forced its motor off if the loop had stalled.
@@ -126,6 +128,7 @@ class _GroupHost:
             round(cfg.stall_threshold_s * 1e9),
             hold_open=True,
             on_leave=self._left,
+            slots=settings.capacity,
         )
         self.members: dict[int, _Member] = {}  # by id(runner)
         self._lock = threading.Lock()

@@ -304,17 +304,26 @@ class Runner:
             self.stopping = True
 
 
+#: the share of the period over which a group's slots are spread (see :class:`GroupPacer`);
+#: the rest of the period the control thread sleeps: a SCHED_FIFO thread that never
+#: sleeps is throttled by the kernel (``sched_rt_runtime_us``), every member with it
+SLOT_SPREAD_SHARE = 0.6
+
+
 class GroupPacer:
     """Ticks a group of units' runners on one control thread, each once per period.
 
-    The members share one absolute deadline; each is ticked in turn after the wake-up,
-    so a member's lateness is the wake-up's plus the ticks of the members before it.
-    The group skips (never bursts) after a missed deadline and every member counts the
-    skipped slots as its overruns. A member whose runner is ``stopping`` leaves after
-    its tick (``on_leave`` tears it down elsewhere); members join between two ticks
-    through :meth:`join` from another thread. A fault in one member (its loop latches
-    it, or :meth:`Runner.fail_hosted` for anything that escapes) turns only that
-    member's motor off.
+    Each member has a slot: its deadline is the frame's start plus the slot's offset,
+    the slots spread evenly over :data:`SLOT_SPREAD_SHARE` of the period. So a member's
+    lateness is its own wake-up's plus whatever the member before it overran its slot
+    by, not the sum of every tick before it. One slot (a one-unit worker) is the plain
+    absolute deadline. A member keeps its slot while it stays; a joining one takes the
+    lowest free slot. The group skips (never bursts) after a missed deadline and every
+    member counts the skipped frames as its overruns. A member whose runner is
+    ``stopping`` leaves after its tick (``on_leave`` tears it down elsewhere); members
+    join between two frames through :meth:`join` from another thread. A fault in one
+    member (its loop latches it, or :meth:`Runner.fail_hosted` for anything that
+    escapes) turns only that member's motor off.
 
     Parameters
     ----------
@@ -322,6 +331,7 @@ class GroupPacer:
     hold_open : keep running without members (a worker group waiting for units);
         otherwise :meth:`run` returns once the last member has left
     on_leave : called on the control thread with a runner that left (must not block)
+    slots : the slots a frame has (a worker group's capacity)
     """
 
     def __init__(
@@ -332,27 +342,53 @@ class GroupPacer:
         *,
         hold_open: bool = False,
         on_leave: Callable[[Runner], None] | None = None,
+        slots: int = 1,
     ) -> None:
+        if slots < 1:
+            raise ValueError(f"slots must be >= 1, got {slots}")
         self.period_ns = period_ns
         self.spin_ns = spin_ns
         self.stall_threshold_ns = stall_threshold_ns
         self.hold_open = hold_open
         self.on_leave = on_leave
+        self.slots = slots
+        #: each slot's deadline after the frame's start [ns]
+        self.slot_offsets_ns = [
+            round(k * SLOT_SPREAD_SHARE * period_ns / slots) for k in range(slots)
+        ]
         self.members: list[Runner] = []
+        self._slot_of: dict[int, int] = {}  # by id(runner)
+        self._offsets: list[int] = []  # the members' slot offsets, in member order
         self.closing = False
         self._joining: queue.SimpleQueue[Runner] = queue.SimpleQueue()
         self._wake = threading.Event()
 
     def join(self, runner: Runner) -> None:
-        """Admit ``runner`` before the group's next tick (any thread)."""
+        """Admit ``runner`` before the group's next frame (any thread)."""
         runner.join_group()
         self._joining.put(runner)
         self._wake.set()
 
     def close(self) -> None:
-        """Stop the group after its current tick (any thread)."""
+        """Stop the group after its current frame (any thread)."""
         self.closing = True
         self._wake.set()
+
+    def slot_of(self, runner: Runner) -> int | None:
+        """The slot ``runner`` ticks in (None: not scheduled yet)."""
+        return self._slot_of.get(id(runner))
+
+    def _schedule(self) -> None:
+        """Give every member without a slot the lowest free one (the least shared when
+        all are taken) and order the members by slot."""
+        keep = {id(r) for r in self.members}
+        self._slot_of = {k: v for k, v in self._slot_of.items() if k in keep}
+        for runner in self.members:
+            if id(runner) not in self._slot_of:
+                used = list(self._slot_of.values())
+                self._slot_of[id(runner)] = min(range(self.slots), key=used.count)
+        self.members.sort(key=lambda r: self._slot_of[id(r)])
+        self._offsets = [self.slot_offsets_ns[self._slot_of[id(r)]] for r in self.members]
 
     def _admit(self) -> bool:
         changed = False
@@ -360,12 +396,16 @@ class GroupPacer:
             try:
                 runner = self._joining.get_nowait()
             except queue.Empty:
-                return changed
+                break
             self.members.append(runner)
             changed = True
+        if changed:
+            self._schedule()
+        return changed
 
     def _leave(self, leaving: list[Runner]) -> None:
         self.members = [r for r in self.members if r not in leaving]
+        self._schedule()
         for runner in leaving:
             with contextlib.suppress(Exception):
                 runner.loop.driver.disable()  # motor off before anything else
@@ -378,8 +418,8 @@ class GroupPacer:
         self._wake.clear()
 
     def run(self) -> None:
-        """Absolute-deadline pacing of the members until the group closes (or, without
-        ``hold_open``, empties)."""
+        """Slotted absolute-deadline pacing of the members until the group closes (or,
+        without ``hold_open``, empties)."""
         period = self.period_ns
         spin = self.spin_ns
         sleep = time.sleep
@@ -390,76 +430,81 @@ class GroupPacer:
             self._admit()
         if not self.members:
             return
+        self._schedule()
         first = self.members[0]
         probe = StallProbe(first._hdr, first._stalls_mv, self.stall_threshold_ns, None)
         probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
         affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set()
         probe.cpu = next(iter(affinity)) if len(affinity) == 1 else None
         stall_ns = probe.threshold_ns
-        deadline = perf() + period
-        # the previous iteration's phases, for the stall table
-        woke = done = deadline - period
-        poll_ns = tick_ns = 0
+        frame = perf() + period
+        # the phases since the last frame's first wake-up, for the stall table
+        woke = frame - period
+        poll_ns = tick_ns = waited_ns = 0
         commands = 0
         try:
             while not self.closing:
                 if self._admit():
                     probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
                 members = self.members
+                offsets = self._offsets
                 if not members:
                     if not self.hold_open:
                         return
                     self._idle()
-                    deadline = perf() + period
+                    frame = perf() + period
                     continue
-                done = perf()
-                remaining = deadline - done
-                slept = done
-                target = deadline - spin
-                if remaining > spin:
-                    sleep((remaining - spin) * 1e-9)
-                    slept = perf()
-                now = slept
-                while now < deadline:
-                    now = perf()
-                late = now - deadline
-                if late > stall_ns:
-                    probe.stall(
-                        members[0].loop.tick_index,
-                        late,
-                        now - woke,
-                        (
-                            slept - target if slept != done else 0,
-                            now - max(slept, deadline) if late else 0,
-                            poll_ns,
-                            tick_ns,
-                            max(0, done - woke - poll_ns - tick_ns),
-                        ),
-                        commands,
-                    )
-                else:
-                    probe.sample()
                 missed = 0
-                if late > period:
-                    missed = late // period
-                woke = now
-                commands = 0
-                poll_ns = tick_ns = 0
                 leaving: list[Runner] | None = None
-                t = now
-                for runner in members:
+                for i, runner in enumerate(members):
+                    deadline = frame + offsets[i]
+                    done = perf()
+                    slept = done
+                    target = deadline - spin
+                    if deadline - done > spin:
+                        sleep((target - done) * 1e-9)
+                        slept = perf()
+                    now = slept
+                    while now < deadline:
+                        now = perf()
+                    late = now - deadline
+                    # a later slot records a stall of its own wait only: lateness it
+                    # inherits from the slots before it is theirs (or their ticks')
+                    if late > stall_ns and (i == 0 or done < deadline):
+                        probe.stall(
+                            runner.loop.tick_index,
+                            late,
+                            now - woke,
+                            (
+                                slept - target if slept != done else 0,
+                                now - max(slept, deadline) if late else 0,
+                                poll_ns,
+                                tick_ns,
+                                max(0, done - woke - poll_ns - tick_ns - waited_ns),
+                            ),
+                            commands,
+                        )
+                    elif i == 0:
+                        probe.sample()
+                    if i == 0:
+                        if late > period:
+                            missed = late // period
+                        woke = now
+                        commands = 0
+                        poll_ns = tick_ns = waited_ns = 0
+                    else:
+                        waited_ns += now - done
                     try:
-                        commands += runner.hosted_tick(t, t - deadline, missed)
+                        commands += runner.hosted_tick(now, late, missed)
                         poll_ns += runner.poll_ns
                     except BaseException as exc:
                         runner.fail_hosted(exc)
                     if runner.stopping:
                         leaving = [runner] if leaving is None else [*leaving, runner]
-                    t = perf()
-                tick_ns = t - now - poll_ns
+                    tick_ns += perf() - now - runner.poll_ns
                 if leaving is not None:
                     self._leave(leaving)
                     probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
-                deadline += (missed + 1) * period
+                frame += (missed + 1) * period
         finally:
             probe.close()

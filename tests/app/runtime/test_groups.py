@@ -111,9 +111,10 @@ def _run_group(
     monkeypatch: pytest.MonkeyPatch,
     stop_at_tick: int,
     script: Callable[[GroupClock], None] = lambda _clock: None,
+    slots: int = 1,
 ) -> tuple[GroupPacer, list[Runner]]:
     left: list[Runner] = []
-    pacer = GroupPacer(PERIOD_NS, 200_000, 500_000, on_leave=left.append)
+    pacer = GroupPacer(PERIOD_NS, 200_000, 500_000, on_leave=left.append, slots=slots)
     clock = GroupClock(pacer, members[0].runner, stop_at_tick)
     script(clock)
     monkeypatch.setattr(pacing, "_perf_ns", clock.perf_counter_ns)
@@ -204,6 +205,79 @@ def test_a_stall_of_the_group_is_an_overrun_of_every_member(
         assert int(m.segment.header[L.H_OVERRUNS]) == 4
         assert m.loop.faults == int(RuntimeFault.OVERRUN) and m.loop.mode == Mode.OFF
         assert int(m.segment.header[L.H_STALLS]) == 1  # the group's stall, in every table
+
+
+def _costly_ticks(
+    members: list[Member], cost_ns: int, wakes: dict[int, list[tuple[int, int]]]
+) -> Callable[[GroupClock], None]:
+    """A script making every member's tick take ``cost_ns`` on the scripted clock and
+    recording each member's (wake time, lateness)."""
+
+    def script(clock: GroupClock) -> None:
+        for k, m in enumerate(members):
+            real = m.runner.hosted_tick
+
+            def tick(now: int, late: int, missed: int, real: Any = real, k: int = k) -> int:
+                wakes.setdefault(k, []).append((now, late))
+                out = real(now, late, missed)
+                clock.now_ns += cost_ns
+                return int(out)
+
+            m.runner.hosted_tick = tick  # type: ignore[method-assign]
+
+    return script
+
+
+def test_each_member_ticks_in_a_slot_of_its_own_so_lateness_does_not_add_up(
+    members: list[Member], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cost_ns = 100_000  # each member's tick: 100 µs
+    shared: dict[int, list[tuple[int, int]]] = {}
+    _run_group(members, monkeypatch, 100, _costly_ticks(members, cost_ns, shared))
+    # one shared deadline: the third member waits for the two ticks before it
+    assert min(late for _, late in shared[2][10:]) >= 2 * cost_ns
+    for m in members:
+        m.runner.__dict__.pop("hosted_tick")
+    slotted: dict[int, list[tuple[int, int]]] = {}
+    pacer, _ = _run_group(
+        members, monkeypatch, 200, _costly_ticks(members, cost_ns, slotted), slots=4
+    )
+    spacing = pacer.slot_offsets_ns[1]
+    assert spacing == round(pacing.SLOT_SPREAD_SHARE * PERIOD_NS / 4) > cost_ns
+    assert [pacer.slot_of(m.runner) for m in members] == [0, 1, 2]
+    for k in range(3):
+        assert max(late for _, late in slotted[k][10:]) < 10_000  # its own wake-up's only
+    for (a, _), (b, _) in zip(slotted[0][10:], slotted[1][10:], strict=False):
+        assert abs((b - a) - spacing) < 10_000
+    for m in members:
+        _untouched(m, m.loop.voltage_v, m.loop.tick_index)
+
+
+def test_a_joining_member_takes_the_slot_a_leaving_one_freed(
+    members: list[Member], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    leaving, joining = members[0], Member(9)
+    try:
+
+        def script(clock: GroupClock) -> None:
+            def stop() -> None:
+                leaving.app_end.send_bytes(pickle.dumps((7, "stop", {})))
+                time.sleep(0.05)  # the inbox's receiver thread queues it (real time)
+
+            def join() -> None:
+                joining.drive(3.0)
+                clock.pacer.join(joining.runner)
+
+            clock.actions.update({50: stop, 120: join})
+
+        order = [members[1], members[2], leaving]  # the leaving member holds slot 2
+        pacer, left = _run_group(order, monkeypatch, 300, script, slots=4)
+        assert left == [leaving.runner]
+        assert pacer.slot_of(joining.runner) == 2  # the slot the leaving member had
+        assert [pacer.slot_of(r) for r in pacer.members] == [0, 1, 2]
+        assert joining.loop.tick_index > 100 and joining.loop.faults == 0
+    finally:
+        joining.close()
 
 
 # --- a real group process (realtime pacing) ----------------------------------------------
