@@ -257,6 +257,11 @@ class Runner:
         group.run()
 
     # --- one unit's share of a group's tick ---------------------------------------------
+    @property
+    def stall_target(self) -> tuple[memoryview, memoryview]:
+        """(header, stall table): where a stall of the control thread is written."""
+        return self._hdr, self._stalls_mv
+
     def join_group(self) -> None:
         """Ready this runner to be ticked by a :class:`GroupPacer` (its stall table
         restarts; the group's probe writes a stall into every member's table)."""
@@ -432,8 +437,8 @@ class GroupPacer:
             return
         self._schedule()
         first = self.members[0]
-        probe = StallProbe(first._hdr, first._stalls_mv, self.stall_threshold_ns, None)
-        probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
+        probe = StallProbe(*first.stall_target, self.stall_threshold_ns, None)
+        probe.targets = [r.stall_target for r in self.members]
         affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set()
         probe.cpu = next(iter(affinity)) if len(affinity) == 1 else None
         stall_ns = probe.threshold_ns
@@ -445,7 +450,7 @@ class GroupPacer:
         try:
             while not self.closing:
                 if self._admit():
-                    probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
+                    probe.targets = [r.stall_target for r in self.members]
                 members = self.members
                 offsets = self._offsets
                 if not members:
@@ -504,7 +509,7 @@ class GroupPacer:
                     tick_ns += perf() - now - runner.poll_ns
                 if leaving is not None:
                     self._leave(leaving)
-                    probe.targets = [(r._hdr, r._stalls_mv) for r in self.members]
+                    probe.targets = [r.stall_target for r in self.members]
                 frame += (missed + 1) * period
         finally:
             probe.close()

@@ -41,12 +41,12 @@ COMMANDS = (
 #: so this bounds the time a command can take from the loop's period
 MAX_COMMAND_BYTES = 4 << 20
 
-#: the units one worker group ticks by default (``Settings.runtime_units_per_core``). The
-#: members are ticked in turn after the wake-up, so the last one starts its tick after
-#: the others' ticks: with a unit's share of a tick measured by ``bench/loop_jitter.py
-#: --units`` (the simulated unit's, dominated by the simulator's step), this many keep
-#: the last unit's lateness within the 200 µs target
-UNITS_PER_CORE = 4
+#: the units one worker group ticks by default (``Settings.runtime_units_per_core``). Each
+#: member ticks in a slot of its own (:class:`app.runtime.pacing.GroupPacer`), 60 % of
+#: the period over this many slots: 75 µs, twice what a simulated unit's tick costs with
+#: the tuned-current law (``bench/loop_jitter.py --units`` prints the budget), so a
+#: member that runs long does not delay the next one's deadline
+UNITS_PER_CORE = 8
 
 #: simulator methods the ``inject`` command may call (on the driver or its ``sim``)
 INJECTABLE = (
