@@ -549,6 +549,9 @@ def measure_units(n: int, duration_s: float) -> list[UnitRow]:
             for k, reader in enumerate(readers):
                 _, seqs[k], _ = reader.read_since(seqs[k])
         after = [rt.health() for rt in units]
+        _, records = readers[0].stalls()  # a group's stalls are in every member's table
+        new = after[0].stalls - before[0].stalls
+        stalls = records[len(records) - min(new, len(records)) :] if new > 0 else []
     finally:
         for rt in units:
             with contextlib.suppress(Exception):
@@ -565,6 +568,7 @@ def measure_units(n: int, duration_s: float) -> list[UnitRow]:
             _row(f"u{i}", mode, hist, a.overruns - b.overruns, a.longest_overrun_run, faults)
         )
     assert total is not None
+    print_stalls(f"{n} unit(s)", new, stalls)
     rows.append(
         _row(
             f"all {n}",
@@ -576,6 +580,16 @@ def measure_units(n: int, duration_s: float) -> list[UnitRow]:
         )
     )
     return rows
+
+
+def print_stalls(label: str, n_stalls: int, stalls: list[StallRecord], limit: int = 6) -> None:
+    """The group's stalls over the measurement, by cause, and the last few."""
+    counts = Counter(r.cause.name.lower() for r in stalls)
+    causes = ", ".join(f"{name} {k}" for name, k in counts.most_common()) or "none"
+    print(f"  {label}: stalls > {STALL_THRESHOLD_S * 1e3:.0f} ms during the measurement: "
+          f"{n_stalls} ({causes})")  # fmt: skip
+    for r in stalls[-limit:]:
+        print(f"    {r.line()}")
 
 
 def run_units(counts: list[int], duration_s: float) -> dict[int, list[UnitRow]]:

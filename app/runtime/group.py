@@ -139,6 +139,19 @@ class _GroupHost:
         self.helper: Scheduling | None = None
         self.ready = threading.Event()
 
+    def take_helper_scheduling(self) -> None:
+        """Run the calling thread, and the threads it starts (a member's sender, receiver
+        and law preparer), on the group's CPU one FIFO priority below the control thread.
+
+        So no other thread of the process runs Python in parallel with the control
+        thread: on another CPU, every event a sender pickles takes the GIL from the
+        control thread for a switch interval at a time (during joins, runs of missed
+        deadlines for every member). Here they run while the control thread sleeps, and
+        nothing but the control thread preempts one of them while it holds the GIL.
+        """
+        if self.helper is not None:
+            self.helper.apply()
+
     def send(self, msg: tuple[Any, ...]) -> None:
         with self._ctl_lock, contextlib.suppress(OSError, ValueError):
             self.ctl.send(msg)
@@ -147,6 +160,7 @@ class _GroupHost:
     def serve(self) -> None:
         """Read the control socket until ``close`` or the app is gone."""
         self.ready.wait()
+        self.take_helper_scheduling()
         while True:
             try:
                 msg = self.ctl.recv()
@@ -172,10 +186,7 @@ class _GroupHost:
         segment = L.TelemetrySegment.attach(segment_name)
         sender = _Sender(evt_conn)
         drivers: list[ThrottleDriver] = []
-        idle = Scheduling.of_this_thread()
         try:
-            if self.helper is not None:
-                self.helper.apply()
             self._check(config)
             # the group loaded the laws' code at start-up (warm_unit): not again here
             unit = replace(config, warm_laws=())
@@ -189,8 +200,6 @@ class _GroupHost:
             self._teardown(_Member(key, None, segment, sender, (cmd_conn, evt_conn), drivers))
             self.send(("left", key, 1))
             return
-        finally:
-            idle.apply()
         member = _Member(key, runner, segment, sender, (cmd_conn, evt_conn), drivers)
         with self._lock:
             self.members[id(runner)] = member
@@ -238,6 +247,8 @@ class _GroupHost:
 
     def reap(self) -> None:
         """Tear down the units that left (the motor is already off)."""
+        self.ready.wait()
+        self.take_helper_scheduling()
         while (runner := self._leaving.get()) is not None:
             with self._lock:
                 member = self.members.pop(id(runner), None)
@@ -334,7 +345,7 @@ def group_main(settings: GroupConfig, ctl: Connection) -> None:
         raise SystemExit(1) from None
     host = _GroupHost(settings, ctl, warmed)
     # helpers start before the control thread takes its CPU and SCHED_FIFO (threads
-    # inherit both): they stay ordinary threads unless they ask for more
+    # inherit both); once it has, they take the scheduling just below it
     serve = threading.Thread(target=host.serve, name="group-admin", daemon=True)
     reaper = threading.Thread(target=host.reap, name="group-reaper", daemon=True)
     serve.start()
