@@ -14,7 +14,7 @@ Nothing here reads the simulator: the procedure sees the unit only through a loc
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,6 +30,7 @@ from core.battery import BatteryResult
 from core.calibration import CalibrationError, DeadZoneEstimate, SensorScaling
 from core.control import DeadZone
 from core.control.inverse import InverseModel
+from core.control.law import ControlLaw
 from core.control.spec import (
     LINEARISATION_OFFSET_DEG,
     law_from_content,
@@ -215,17 +216,25 @@ def build_content(
     return content
 
 
-def adapt(bench: Bench, content: dict[str, Any], plan: CommissionPlan) -> DeadZone:
-    """Kalman adaptation (eq. 9.16) in the closed loop, a square wave through the
-    dead-zone about the calibrated limp-home; returns the adapted estimates."""
+def content_estimator(content: Mapping[str, Any], law: ControlLaw) -> Any:
+    """The Kalman dead-zone adaptation (eq. 9.16) for a law built from ``content``,
+    starting at the law's edges: its side models are the data sheet's at the set's R
+    (it then takes each side's static gain from the law's models)."""
     from core.estimation import KalmanAdaptationConfig, KalmanDeadZoneEstimator
     from core.estimation.models import scaled_models
 
-    law = law_from_content(content)
-    start = law.dead_zone
     r = physical_model_from_content(content).resistance_ohm
     cfg = KalmanAdaptationConfig(law="9.16", voltage_limit_v=law.config.voltage_limit_v)
-    est = KalmanDeadZoneEstimator(start, cfg, models=scaled_models(DATASHEET_RESISTANCE_OHM / r))
+    models = scaled_models(DATASHEET_RESISTANCE_OHM / r)
+    return KalmanDeadZoneEstimator(law.dead_zone, cfg, models=models)
+
+
+def adapt(bench: Bench, content: dict[str, Any], plan: CommissionPlan) -> DeadZone:
+    """Kalman adaptation (eq. 9.16) in the closed loop, a square wave through the
+    dead-zone about the calibrated limp-home; returns the adapted estimates."""
+    law = law_from_content(content)
+    start = law.dead_zone
+    est = content_estimator(content, law)
     low, high = start.dzpos_deg - plan.adapt_swing_deg, start.dzpos_deg + plan.adapt_swing_deg
     wave = square_wave(low, high)
     return adapt_online(bench.driver, law, est, round(plan.adapt_s * 1000), wave)
@@ -291,6 +300,10 @@ def commission(
             "b_l_v": est.b_l_v,
             "limp_home_deg": est.limp_home_deg,
         }
+        if plan.controller == "tuned":
+            # the edges are now adapted at the set's R: against them, the adaptation's
+            # edges on a later run measure R (the angle-only law has no current for it)
+            content["controller"]["settings"]["track_resistance_from_edges"] = True
     unit_time = bench.samples * bench.h_s
     battery = None
     if plan.verify:

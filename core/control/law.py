@@ -77,6 +77,13 @@ class LawConfig:
         plate is still (:mod:`core.control.resistance`) and scale every voltage the
         feed-forward and the dead-zone compensation take from the set with it (the
         trajectory law with the current measured)
+    track_resistance_from_edges : without the current fit, follow the armature resistance
+        from the dead-zone edges an estimator adapts (each ∝ R,
+        :class:`core.control.resistance.EdgeResistanceTracker`) against the set's edges,
+        and scale the model as ``track_resistance`` does (the edges are the estimator's).
+        Only for a set whose edges were adapted at the R of its physical model (a
+        commissioned set after its adaptation stage): with edges from elsewhere, e.g. a
+        poor start, their ratio measures their error, not R
     shared_observer : one observer state and integrator for both regions, whose
         matrices switch with the region (for designs in a common state basis, e.g. the
         unit's physical linearisation); otherwise each region has its own observer and
@@ -183,6 +190,7 @@ class LawConfig:
     current_disturbance_noise: float = 0.0
     crossing_stop: bool = False
     track_resistance: bool = False
+    track_resistance_from_edges: bool = False
     current_offset_a: float = 0.0
     h_s: float = 1e-3
 
@@ -366,11 +374,11 @@ class ControlLaw:
         if c.trajectory_rad_s > 0:
             if self.inverse is None:
                 raise ValueError("trajectory_rad_s is set but the law has no inverse model")
-            self._tracking = TrajectoryTracking(c, self.inverse)
+            self._edges0 = (self.dead_zone.b_u_v, self.dead_zone.b_l_v)
+            self._tracking = TrajectoryTracking(c, self.inverse, self._edges0)
             self._tracking.retarget(
                 self._reference, self._reference, self.dead_zone.dzpos_deg, self._xh
             )
-            self._edges0 = (self.dead_zone.b_u_v, self.dead_zone.b_l_v)
         self.set_dead_zone(self.dead_zone)
 
     def _scheduled_matrices(self, ratio: float, above: Gains, below: Gains) -> RegionMatrices:
@@ -556,7 +564,7 @@ class ControlLaw:
         self, tr: TrajectoryTracking, angle_deg: float, current_a: float | None
     ) -> float:
         if self._reference != tr.target_deg:
-            ratio = tr.take_resistance()
+            ratio = tr.take_resistance(self.dead_zone if self.estimator is not None else None)
             if ratio is not None:
                 self._switch_resistance(tr, ratio)
             tr.retarget(self._reference, float(tr.s["p"]), self.dead_zone.dzpos_deg, self._xh)

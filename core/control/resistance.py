@@ -9,6 +9,9 @@ current is measured, a still plate tells it: with the plate and the armature at 
 ``window`` samples in which the angle and the current barely move, and the current is
 large enough to measure R by, adds to a least-squares fit of ``u = R i``. The law takes
 a new R only when a step begins, so no hold or transient sees its model change.
+
+Where the current is not measured, the dead-zone adaptation's edges tell it
+(:class:`EdgeResistanceTracker`): each edge is a preload torque in motor volts, ∝ R.
 """
 
 from __future__ import annotations
@@ -110,6 +113,63 @@ class ResistanceTracker:
         if self.windows < self.cfg.min_windows:
             return None
         if abs(ratio / self.applied - 1.0) < self.cfg.apply_step:
+            return None
+        self.applied = ratio
+        return ratio
+
+
+@dataclass(frozen=True)
+class EdgeResistanceTracking:
+    """Settings of :class:`EdgeResistanceTracker`."""
+
+    #: the two sides' ratios must agree within this fraction: an edge the adaptation has
+    #: not yet moved (its side not visited since the set was loaded) still reads 1, and
+    #: its neighbour's ratio is then no measurement of R
+    agreement: float = 0.12
+    #: the law takes a new ratio (at its next step) when it moved this much [fraction]:
+    #: the edges' spread about the truth after adaptation is about 2 % (static-gain bias,
+    #: rest-to-rest scatter), so a smaller change is not a temperature change
+    apply_step: float = 0.03
+    #: the same bounds as the current's fit (−40…120 °C and more)
+    bounds: tuple[float, float] = ResistanceTracking().bounds
+
+
+class EdgeResistanceTracker:
+    """The armature resistance's ratio to the commissioned value, from adapted edges.
+
+    Where the current is not measured, the dead-zone adaptation still sees what
+    temperature changes: each edge is a spring's preload torque in motor volts,
+    ``b = T R / Km``, so with the preload and the motor constant fixed, each adapted
+    edge over the set's edge (adapted at commissioning, at the set's R) is a measurement
+    of ``R / R_set``. The two sides' ratios combine as their geometric mean (the mean of
+    their logarithms: a ratio and its inverse weigh alike) when they agree.
+    """
+
+    def __init__(
+        self, edges_v: tuple[float, float], cfg: EdgeResistanceTracking | None = None
+    ) -> None:
+        b_u, b_l = edges_v
+        if not (b_u > 0 and b_l < 0):
+            raise ValueError(f"edges_v={edges_v}: need b_u > 0 and b_l < 0 to scale with R")
+        self.cfg = cfg or EdgeResistanceTracking()
+        self.edges_v = (float(b_u), float(b_l))
+        #: the ratio the law runs with (changed only by :meth:`take`)
+        self.applied = 1.0
+
+    def ratio(self, b_u_v: float, b_l_v: float) -> float | None:
+        """The resistance ratio the edges measure, within the bounds; None when the
+        sides disagree (or an edge has lost its sign)."""
+        up, low = b_u_v / self.edges_v[0], b_l_v / self.edges_v[1]
+        if not (up > 0 and low > 0) or abs(np.log(up / low)) > np.log1p(self.cfg.agreement):
+            return None
+        lo, hi = self.cfg.bounds
+        return min(max(float(np.sqrt(up * low)), lo), hi)
+
+    def take(self, b_u_v: float, b_l_v: float) -> float | None:
+        """The ratio for the law's next step when it moved by ``apply_step`` since the
+        last one taken (then it becomes :attr:`applied`), else None."""
+        ratio = self.ratio(b_u_v, b_l_v)
+        if ratio is None or abs(ratio / self.applied - 1.0) < self.cfg.apply_step:
             return None
         self.applied = ratio
         return ratio

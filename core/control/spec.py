@@ -411,7 +411,7 @@ def law_from_content(content: Mapping[str, Any]) -> ControlLaw:
         config = replace(config, guard_band_deg=float(guard))
     schedule = (
         resistance_schedule(inverse, weights, linearised_at, own=designs)
-        if config.track_resistance
+        if config.track_resistance or config.track_resistance_from_edges
         else ()
     )
     try:

@@ -4,7 +4,7 @@
 needs beyond the region designs: the packed inverse model, the
 :class:`~core.control.trajectory_config.TrajectoryConfig` record, the state record, the
 plan's matrices for the present step, the error and voltage windows, and the armature
-resistance it follows when the current is measured.
+resistance it follows: from the measured current, or else from the adapted edges.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 from core.control.feedforward import spring_voltage
 from core.control.inverse import M_BAND, InverseModel, PackedModel
 from core.control.plan import plan_matrices, trajectory_bandwidth
-from core.control.resistance import ResistanceTracker
+from core.control.resistance import EdgeResistanceTracker, ResistanceTracker
 from core.control.trajectory_config import STATE_DTYPE, TrajectoryConfig, new_state
 
 if TYPE_CHECKING:
@@ -27,7 +27,8 @@ if TYPE_CHECKING:
 class TrajectoryTracking:
     """Plan, inverse model and kernel state of one trajectory law."""
 
-    def __init__(self, law: LawConfig, inverse: InverseModel) -> None:
+    def __init__(self, law: LawConfig, inverse: InverseModel, edges_v: tuple[float, float]) -> None:
+        """``edges_v``: the set's dead-zone edges (b_u, b_l) [V], at the inverse model's R."""
         self.law = law
         self.inverse = inverse
         self.config = TrajectoryConfig.from_law(law, inverse)
@@ -42,8 +43,11 @@ class TrajectoryTracking:
         self.resistance: ResistanceTracker | None = None
         self.last_v = 0.0
         self.target_deg = math.nan
+        self.edge_resistance: EdgeResistanceTracker | None = None
         if law.track_resistance and law.current_noise_a > 0:
             self.resistance = ResistanceTracker(inverse.resistance_ohm)
+        elif law.track_resistance_from_edges:
+            self.edge_resistance = EdgeResistanceTracker(edges_v)
 
     def _packed(self, inverse: InverseModel) -> PackedModel:
         """``inverse`` laid out for the kernels, the band at least the law's minimum."""
@@ -101,10 +105,16 @@ class TrajectoryTracking:
         if self.resistance is not None and current_a is not None:
             self.resistance.update(angle_deg, current_a, self.last_v)
 
-    def take_resistance(self) -> float | None:
+    def take_resistance(self, adapted: DeadZone | None) -> float | None:
         """At a new step: the tracked ratio when it moved since the last one taken, else
-        None (the caller rescales the model with :meth:`rescale`)."""
-        return None if self.resistance is None else self.resistance.take()
+        None (the caller rescales the model with :meth:`rescale`). ``adapted``: the
+        edges an estimator adapts (None without one), which measure R when the current
+        does not."""
+        if self.resistance is not None:
+            return self.resistance.take()
+        if self.edge_resistance is not None and adapted is not None:
+            return self.edge_resistance.take(adapted.b_u_v, adapted.b_l_v)
+        return None
 
     def static_voltage(self, angle_deg: float, dead_zone: DeadZone) -> float:
         """The model's holding voltage at an angle (edge plus spring rise) [V]."""
@@ -122,7 +132,8 @@ class TrajectoryTracking:
 
     @property
     def resistance_ratio(self) -> float:
-        return self.resistance.applied if self.resistance is not None else 1.0
+        tracker = self.resistance or self.edge_resistance
+        return tracker.applied if tracker is not None else 1.0
 
     @property
     def holding(self) -> bool:

@@ -539,6 +539,8 @@ class KalmanDeadZoneEstimator:
         self._s[S_BL] = initial.b_l_v
         self._s[S_DZ] = initial.dzpos_deg
         self._started = False
+        #: the law's resistance ratio when the static gains were last taken from it
+        self._adopted_ratio = 1.0
         self.fault = False
 
     def _build(self, models: dict[str, DiscreteModel]) -> None:
@@ -572,7 +574,12 @@ class KalmanDeadZoneEstimator:
         their dynamics (``A``) and weights, only ``B`` is scaled. A law without models,
         or one running the thesis' generic models (they carry nothing of the unit nor
         of its temperature), leaves the given gains. Returns True when they changed.
+
+        A law that follows the armature resistance (``resistance_ratio``: the running R
+        over its models') runs at a static gain ∝ 1/R: the gains taken are its models'
+        over that ratio, and :meth:`update` takes them again when the ratio changes.
         """
+        ratio = self._adopted_ratio = self._law_ratio(law)
         designs = [getattr(law, side, None) for side in SIDE_NAMES]
         law_models = [
             m for m in (getattr(d, "model", None) for d in designs) if isinstance(m, DiscreteModel)
@@ -591,7 +598,7 @@ class KalmanDeadZoneEstimator:
             if not (np.isfinite(target) and target > 0):
                 raise ValueError(f"the law's {side} model has static gain {target} deg/V")
             own = self._models[side]
-            factor = target / float(self._g0[j])
+            factor = target / ratio / float(self._g0[j])
             scaled[side] = make_model(own.A, own.B * factor, own.C, own.D, own.h_s)
         self._build(scaled)
         return True
@@ -644,16 +651,23 @@ class KalmanDeadZoneEstimator:
         self._s[S_RC_SB] = 1.0 if self._x[1, -1] > 0.0 else 0.0
         self._started = True
 
+    @staticmethod
+    def _law_ratio(law: object) -> float:
+        return float(getattr(law, "resistance_ratio", 1.0))
+
     def update(self, law: _Law, angle_deg: float, voltage_v: float) -> DeadZone | None:
         """The hook: one tick's data in, new estimates (or ``None``) out.
 
         The first tick adopts the law's static gains (if ``static_gain_from_law``; one
-        Riccati solution per side, once) and starts the observers at rest.
+        Riccati solution per side) and starts the observers at rest; they are adopted
+        again whenever the law's resistance ratio changes.
         """
         if not self._started:
             if self.static_gain_from_law:
                 self.adopt_static_gains(law)
             self._start(angle_deg)
+        elif self.static_gain_from_law and self._law_ratio(law) != self._adopted_ratio:
+            self.adopt_static_gains(law)
         u_d = voltage_v - law.compensation_v
         changed = kalman_tick(
             angle_deg,
