@@ -229,15 +229,39 @@ def content_estimator(content: Mapping[str, Any], law: ControlLaw) -> Any:
     return KalmanDeadZoneEstimator(law.dead_zone, cfg, models=models)
 
 
-def adapt(bench: Bench, content: dict[str, Any], plan: CommissionPlan) -> DeadZone:
-    """Kalman adaptation (eq. 9.16) in the closed loop, a square wave through the
-    dead-zone about the calibrated limp-home; returns the adapted estimates."""
-    law = law_from_content(content)
+def adapt_law(
+    driver: LockstepDriver,
+    law: ControlLaw,
+    content: Mapping[str, Any],
+    adapt_s: float,
+    swing_deg: float,
+) -> DeadZone:
+    """Kalman adaptation (eq. 9.16, :func:`content_estimator`) in ``law``'s hook, where
+    it stays, for ``adapt_s`` of a square wave ``swing_deg`` either side of the law's
+    limp-home; returns the adapted estimates."""
     start = law.dead_zone
+    wave = square_wave(start.dzpos_deg - swing_deg, start.dzpos_deg + swing_deg)
     est = content_estimator(content, law)
-    low, high = start.dzpos_deg - plan.adapt_swing_deg, start.dzpos_deg + plan.adapt_swing_deg
-    wave = square_wave(low, high)
-    return adapt_online(bench.driver, law, est, round(plan.adapt_s * 1000), wave)
+    return adapt_online(driver, law, est, round(adapt_s * 1000), wave)
+
+
+def adapt(bench: Bench, content: dict[str, Any], plan: CommissionPlan) -> DeadZone:
+    """The commissioning's adaptation stage: the law of ``content`` adapts its edges
+    about the calibrated limp-home; returns the adapted estimates."""
+    law = law_from_content(content)
+    return adapt_law(bench.driver, law, content, plan.adapt_s, plan.adapt_swing_deg)
+
+
+def adapted_battery(
+    driver: LockstepDriver, content: Mapping[str, Any], plan: CommissionPlan | None = None
+) -> tuple[ControlLaw, BatteryResult]:
+    """A set run as a unit runs it with its adaptation on: the law of ``content``
+    adapts (``plan``'s time and swing) and then runs the battery with the adaptation
+    still in its hook. Returns the law (for its estimates) and the battery."""
+    plan = plan or CommissionPlan()
+    law = law_from_content(content)
+    adapt_law(driver, law, content, plan.adapt_s, plan.adapt_swing_deg)
+    return law, run_battery(driver, law)
 
 
 def _scaling_only(bench: Bench) -> tuple[DeadZoneEstimate, SensorScaling]:
