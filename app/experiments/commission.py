@@ -219,12 +219,17 @@ def build_content(
 def content_estimator(content: Mapping[str, Any], law: ControlLaw) -> Any:
     """The Kalman dead-zone adaptation (eq. 9.16) for a law built from ``content``,
     starting at the law's edges: its side models are the data sheet's at the set's R
-    (it then takes each side's static gain from the law's models)."""
+    (it then takes each side's static gain from the law's models, at the R the law
+    follows from the edges when it does)."""
     from core.estimation import KalmanAdaptationConfig, KalmanDeadZoneEstimator
     from core.estimation.models import scaled_models
 
     r = physical_model_from_content(content).resistance_ohm
-    cfg = KalmanAdaptationConfig(law="9.16", voltage_limit_v=law.config.voltage_limit_v)
+    cfg = KalmanAdaptationConfig(
+        law="9.16",
+        voltage_limit_v=law.config.voltage_limit_v,
+        follow_law_resistance=law.config.track_resistance_from_edges,
+    )
     models = scaled_models(DATASHEET_RESISTANCE_OHM / r)
     return KalmanDeadZoneEstimator(law.dead_zone, cfg, models=models)
 

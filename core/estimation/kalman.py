@@ -132,6 +132,13 @@ class KalmanAdaptationConfig:
         crossings and the edges' support start again (they were gathered around the
         wrong position).
     recover_speed_deg_per_s : see ``recover_position``
+    follow_law_resistance : with ``static_gain_from_law``, take the static gains again
+        at the law's running armature resistance whenever its ``resistance_ratio``
+        changes (the unit's gain in deg/V falls as R rises). For a law that follows R
+        from this estimator's own edges
+        (:attr:`~core.control.law.LawConfig.track_resistance_from_edges`): with the
+        commissioned gain kept, the edges a rest far from limp-home gives drift by
+        ``y (1/K − 1/G(1))`` (8–10 % on ``b_l`` at 120 °C), and their ratio with them
     """
 
     law: str = "9.16"
@@ -150,6 +157,7 @@ class KalmanAdaptationConfig:
     min_edge_gain: float = 0.0005
     recover_position: bool = False
     recover_speed_deg_per_s: float = 75.0
+    follow_law_resistance: bool = False
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
@@ -504,6 +512,7 @@ class KalmanDeadZoneEstimator:
         self._models = dict(models or THESIS_MODELS)
         self._weights = weights or {s: THESIS_WEIGHTS[s].observer for s in SIDE_NAMES}
         self.static_gain_from_law = static_gain_from_law
+        self._follows = static_gain_from_law and cfg.follow_law_resistance
         m = self._models["above"].n_states + 1
         if self._models["below"].n_states + 1 != m:
             raise ValueError("the above and below models must have the same order")
@@ -577,7 +586,8 @@ class KalmanDeadZoneEstimator:
 
         A law that follows the armature resistance (``resistance_ratio``: the running R
         over its models') runs at a static gain ∝ 1/R: the gains taken are its models'
-        over that ratio, and :meth:`update` takes them again when the ratio changes.
+        over that ratio (and :meth:`update` takes them again when the ratio changes, if
+        ``follow_law_resistance``).
         """
         ratio = self._adopted_ratio = self._law_ratio(law)
         designs = [getattr(law, side, None) for side in SIDE_NAMES]
@@ -659,14 +669,15 @@ class KalmanDeadZoneEstimator:
         """The hook: one tick's data in, new estimates (or ``None``) out.
 
         The first tick adopts the law's static gains (if ``static_gain_from_law``; one
-        Riccati solution per side) and starts the observers at rest; they are adopted
-        again whenever the law's resistance ratio changes.
+        Riccati solution per side) and starts the observers at rest; with
+        ``follow_law_resistance`` they are adopted again whenever the law's resistance
+        ratio changes.
         """
         if not self._started:
             if self.static_gain_from_law:
                 self.adopt_static_gains(law)
             self._start(angle_deg)
-        elif self.static_gain_from_law and self._law_ratio(law) != self._adopted_ratio:
+        elif self._follows and self._law_ratio(law) != self._adopted_ratio:
             self.adopt_static_gains(law)
         u_d = voltage_v - law.compensation_v
         changed = kalman_tick(
