@@ -13,7 +13,9 @@ import core.plant
 import core.plant.dynamics
 import core.plant.linearize
 from app.experiments import commission
+from app.experiments.adaptation import true_dead_zone
 from app.experiments.battery import run_battery
+from app.experiments.commission import adapted_battery
 from app.services.activation import content_law
 from app.services.activation import law_from_content as service_law
 from app.services.laws import unit_law
@@ -168,3 +170,35 @@ def test_a_set_commissioned_at_20_c_meets_the_battery_at_the_ends_of_the_range(
             assert law.resistance_ratio == pytest.approx(true_ratio, rel=0.02)
     assert scores[True] == 16
     assert scores[False] < scores[True]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("temperature_c", [-40.0, 120.0])
+def test_a_tuned_set_commissioned_at_20_c_follows_the_temperature_through_its_adapted_edges(
+    temperature_c: float,
+) -> None:
+    """No current signal: the set's adaptation runs (10 s, then through the battery),
+    and its edges against the set's measure R. The law's model follows the copper and
+    the estimator's static gain with it, so the edges stay on the truth through the
+    battery; without the tracking the lower edge drifts 6-10 % at the battery's far
+    rests. The angle-only law's battery hardly depends on its model's R once the edges
+    are adapted (measured on noise seeds 4, 6, 8, 9: 120 °C 15, 14, 14, 15 tracking
+    against 16, 15, 15, 15 without; -40 °C 12, 9, 9, 10 against 10 on each)."""
+    content = commissioned_content(controller="tuned")
+    assert content["controller"]["settings"]["track_resistance_from_edges"]
+    content["controller"].pop("gains", None)
+    runs = {}
+    for track in (True, False):
+        content["controller"]["settings"]["track_resistance_from_edges"] = track
+        driver = SimulatedThrottle("nominal", seed=4, temperature_c=temperature_c)
+        law, battery = adapted_battery(driver, content)
+        # the simulator's edges and resistance at the temperature: labelled truth
+        truth = true_dead_zone(driver.unit, temperature_c)
+        est = law.dead_zone
+        worst = max(abs(est.b_u_v / truth.b_u_v - 1), abs(est.b_l_v / truth.b_l_v - 1))
+        runs[track] = (law.resistance_ratio, worst, battery.passed)
+    true_ratio = driver.unit.resistance_at(temperature_c) / driver.unit.resistance_at(20.0)
+    (ratio, worst, passed), (fixed_ratio, fixed_worst, fixed_passed) = runs[True], runs[False]
+    assert ratio == pytest.approx(true_ratio, rel=0.03) and fixed_ratio == 1.0
+    assert worst < 0.03 and worst < fixed_worst
+    assert passed >= fixed_passed - 1

@@ -1,5 +1,6 @@
-"""Following the armature resistance: the fit, the moments the law takes it, and the
-designs scheduled on it."""
+"""Following the armature resistance: the fit, the moments the law takes it, the
+designs scheduled on it, and (without a current signal) the adapted edges as its
+measure."""
 
 from __future__ import annotations
 
@@ -10,8 +11,14 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from core.control import DeadZone
 from core.control import law as law_module
-from core.control.resistance import ResistanceTracker, ResistanceTracking
+from core.control.resistance import (
+    EdgeResistanceTracker,
+    EdgeResistanceTracking,
+    ResistanceTracker,
+    ResistanceTracking,
+)
 from core.control.spec import (
     law_from_content,
     physical_model_from_content,
@@ -116,3 +123,75 @@ def test_the_eigen_logarithm_is_scipys_for_a_sampled_plant() -> None:
     np.testing.assert_allclose(
         law_module._eigen_log(jordan), np.real(scipy.linalg.logm(jordan)), atol=1e-12
     )
+
+
+def test_the_adapted_edges_measure_the_resistance_when_both_sides_agree() -> None:
+    tracker = EdgeResistanceTracker((1.0, -1.2))
+    assert tracker.ratio(1.0, -1.2) == pytest.approx(1.0)
+    # the geometric mean of the two sides' ratios
+    assert tracker.ratio(1.36, -1.2 * 1.42) == pytest.approx(np.sqrt(1.36 * 1.42))
+    # one side not yet adapted (still at the set's edge): no measurement
+    assert tracker.ratio(1.39, -1.2) is None
+    assert tracker.ratio(-0.1, -1.2) is None  # an edge that lost its sign
+    lo, hi = EdgeResistanceTracking().bounds
+    assert tracker.ratio(3.0, -3.6) == hi and tracker.ratio(0.2, -0.24) == lo
+    with pytest.raises(ValueError, match="b_u > 0"):
+        EdgeResistanceTracker((0.0, -1.2))
+
+
+def test_the_law_takes_an_edge_ratio_only_on_a_real_change() -> None:
+    tracker = EdgeResistanceTracker((1.0, -1.2), EdgeResistanceTracking(apply_step=0.03))
+    assert tracker.take(1.02, -1.2 * 1.02) is None  # 2 %: within what the edges tell
+    assert tracker.take(1.30, -1.2 * 1.30) == pytest.approx(1.30)
+    assert tracker.applied == pytest.approx(1.30)
+    assert tracker.take(1.31, -1.2 * 1.32) is None
+    assert tracker.take(1.10, -1.2 * 1.10) == pytest.approx(1.10)
+
+
+class _HotEdges:
+    """An estimator whose edges are the set's times ``ratio`` (what a hot armature's
+    adaptation finds), from the first tick on."""
+
+    def __init__(self, edges: DeadZone, ratio: float) -> None:
+        self.estimate = DeadZone(edges.b_u_v * ratio, edges.b_l_v * ratio, edges.dzpos_deg)
+
+    def update(self, law: object, angle_deg: float, voltage_v: float) -> DeadZone:
+        return self.estimate
+
+
+def _angle_only_law(track: bool) -> law_module.ControlLaw:
+    content = json.loads(CONTENT.read_text())
+    content["controller"].pop("gains", None)
+    content["controller"]["preset"] = "tuned"
+    content["physical_model"]["current_measured"] = False
+    settings = content["controller"]["settings"]
+    for key in ("track_resistance", "current_noise_a", "torque_disturbance", "crossing_stop"):
+        settings.pop(key, None)
+    settings["track_resistance_from_edges"] = track
+    return law_from_content(content)
+
+
+def test_without_a_current_the_law_follows_the_edges_an_estimator_adapts() -> None:
+    law = _angle_only_law(track=True)
+    assert not law.measures_current and len(law.resistance_schedule) == len(schedule_ratios())
+    r0 = float(law._tracking.model.p[law_module.M_R])
+    law.reset(20.0)
+    law.update(20.0, 20.0)
+    assert law.resistance_ratio == 1.0  # no estimator: the set's edges are all it has
+    law.estimator = _HotEdges(law.dead_zone, 1.35)
+    law.update(20.0, 20.0)  # the estimator's edges arrive after this tick's voltage
+    law.update(20.0, 25.0)  # a new step: the law takes the ratio
+    assert law.resistance_ratio == pytest.approx(1.35)
+    assert float(law._tracking.model.p[law_module.M_R]) == pytest.approx(1.35 * r0)
+    assert law._scheduled[law._schedule_index][0] == pytest.approx(1.36, abs=0.05)
+    assert law.dead_zone == law.estimator.estimate  # the estimator's edges, not rescaled
+
+
+def test_an_angle_only_law_without_edge_tracking_keeps_its_model() -> None:
+    law = _angle_only_law(track=False)
+    assert law.resistance_schedule == ()
+    law.reset(20.0)
+    law.estimator = _HotEdges(law.dead_zone, 1.35)
+    for reference in (20.0, 20.0, 25.0, 30.0):
+        law.update(20.0, reference)
+    assert law.resistance_ratio == 1.0
