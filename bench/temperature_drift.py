@@ -8,11 +8,13 @@ measured current (``track_resistance``) and runs the battery as commissioned;
 ``--preset tuned`` (no current signal) tracks it from the edges the dead-zone
 adaptation adapts (``track_resistance_from_edges``): each run first adapts for the
 commissioning's adaptation time, then runs the battery with the adaptation still on
-(:func:`app.experiments.commission.adapted_battery`). Prints per unit and in total the
-steps passed and the law's tracked resistance ratio against the simulator's (labelled:
-the truth enters only that column).
+(:func:`app.experiments.commission.adapted_battery`), or with ``--adaptation frozen``
+with the adapted edges and the resistance taken so far frozen. Prints per unit and in
+total the steps passed and the law's tracked resistance ratio against the simulator's
+(labelled: the truth enters only that column).
 
 .venv/bin/python bench/temperature_drift.py [--preset tuned-current|tuned]
+    [--adaptation running|frozen]
     [--seeds 101,202,303] [--units N (nominal + N-1 per seed)]
     [--temperatures -40,20,120] [--commission-c 20]
 """
@@ -46,13 +48,18 @@ TRACKING = {"tuned-current": "track_resistance", "tuned": "track_resistance_from
 
 
 def score(
-    content: dict[str, Any], preset: str, address: str, temperature_c: float, track: bool
+    content: dict[str, Any],
+    args: argparse.Namespace,
+    address: str,
+    temperature_c: float,
+    track: bool,
 ) -> Any:
     variant = copy.deepcopy(content)
-    variant["controller"]["settings"][TRACKING[preset]] = track
+    variant["controller"]["settings"][TRACKING[args.preset]] = track
     driver = SimulatedThrottle(address, seed=BATTERY_NOISE, temperature_c=temperature_c)
-    if preset == "tuned":
-        law, result = adapted_battery(driver, variant)
+    if args.preset == "tuned":
+        keep = args.adaptation == "running"
+        law, result = adapted_battery(driver, variant, keep_adapting=keep)
     else:
         law = law_from_content(variant)
         result = run_battery(driver, law)
@@ -68,6 +75,7 @@ def addresses(seeds: list[int], units: int) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", choices=sorted(TRACKING), default="tuned-current")
+    ap.add_argument("--adaptation", choices=("running", "frozen"), default="running")
     ap.add_argument("--seeds", "--seed", default=str(REPORT_SPREAD_SEEDS[0]))
     ap.add_argument(
         "--units", type=int, default=4, help="the nominal unit and N-1 spread units per seed"
@@ -82,7 +90,8 @@ def main() -> None:
     temps = [float(t) for t in args.temperatures.split(",")]
     units = addresses(seeds, args.units)
     totals = {(t, k): 0 for t in temps for k in (True, False)}
-    print(f"{args.preset}: commissioned at {args.commission_c:g} C; battery steps passed of 16")
+    mode = f", adaptation {args.adaptation}" if args.preset == "tuned" else ""
+    print(f"{args.preset}{mode}: commissioned at {args.commission_c:g} C; steps passed of 16")
     print(f"{'unit':<16} {'T [C]':>6} {'tracking':>9} {'fixed':>6} {'R ratio':>8} {'true*':>6}")
     t0 = time.perf_counter()
     for address in units:
@@ -90,8 +99,8 @@ def main() -> None:
         content = commission(driver, controller=args.preset, verify=False).content
         content["controller"].pop("gains", None)
         for t in temps:
-            tracked, ratio, truth = score(content, args.preset, address, t, True)
-            fixed, _, _ = score(content, args.preset, address, t, False)
+            tracked, ratio, truth = score(content, args, address, t, True)
+            fixed, _, _ = score(content, args, address, t, False)
             totals[(t, True)] += tracked
             totals[(t, False)] += fixed
             print(f"{address:<16} {t:>6.0f} {tracked:>9d} {fixed:>6d} {ratio:>8.3f} {truth:>6.3f}",

@@ -258,14 +258,22 @@ def adapt(bench: Bench, content: dict[str, Any], plan: CommissionPlan) -> DeadZo
 
 
 def adapted_battery(
-    driver: LockstepDriver, content: Mapping[str, Any], plan: CommissionPlan | None = None
+    driver: LockstepDriver,
+    content: Mapping[str, Any],
+    plan: CommissionPlan | None = None,
+    *,
+    keep_adapting: bool = True,
 ) -> tuple[ControlLaw, BatteryResult]:
     """A set run as a unit runs it with its adaptation on: the law of ``content``
     adapts (``plan``'s time and swing) and then runs the battery with the adaptation
-    still in its hook. Returns the law (for its estimates) and the battery."""
+    still in its hook, or (``keep_adapting=False``) with the adapted edges and the
+    resistance it took frozen (the law then holds and knocks below the dead-zone,
+    which it does not while an estimator adapts). Returns the law and the battery."""
     plan = plan or CommissionPlan()
     law = law_from_content(content)
     adapt_law(driver, law, content, plan.adapt_s, plan.adapt_swing_deg)
+    if not keep_adapting:
+        law.estimator = None
     return law, run_battery(driver, law)
 
 
