@@ -229,6 +229,10 @@ class LawConfig:
             )
         if self.crossing_stop and self.trajectory_rad_s <= 0:
             raise ValueError("crossing_stop needs the trajectory law (trajectory_rad_s > 0)")
+        if self.track_resistance_from_edges and self.trajectory_rad_s <= 0:
+            raise ValueError(
+                "track_resistance_from_edges needs the trajectory law (trajectory_rad_s > 0)"
+            )
         if self.knock_gain <= 0:
             raise ValueError(f"knock_gain must be positive, got {self.knock_gain}")
         if self.hold_window < 2 or self.hold_release_deg < self.hold_band_deg:

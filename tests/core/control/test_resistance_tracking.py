@@ -137,6 +137,8 @@ def test_the_adapted_edges_measure_the_resistance_when_both_sides_agree() -> Non
     assert tracker.ratio(3.0, -3.6) == hi and tracker.ratio(0.2, -0.24) == lo
     with pytest.raises(ValueError, match="b_u > 0"):
         EdgeResistanceTracker((0.0, -1.2))
+    with pytest.raises(ValueError, match="needs the trajectory law"):
+        law_module.LawConfig(track_resistance_from_edges=True)
 
 
 def test_the_law_takes_an_edge_ratio_only_on_a_real_change() -> None:
