@@ -14,7 +14,7 @@ Nothing here reads the simulator: the procedure sees the unit only through a loc
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,6 +30,7 @@ from core.battery import BatteryResult
 from core.calibration import CalibrationError, DeadZoneEstimate, SensorScaling
 from core.control import DeadZone
 from core.control.inverse import InverseModel
+from core.control.law import ControlLaw
 from core.control.spec import (
     LINEARISATION_OFFSET_DEG,
     law_from_content,
@@ -215,20 +216,65 @@ def build_content(
     return content
 
 
-def adapt(bench: Bench, content: dict[str, Any], plan: CommissionPlan) -> DeadZone:
-    """Kalman adaptation (eq. 9.16) in the closed loop, a square wave through the
-    dead-zone about the calibrated limp-home; returns the adapted estimates."""
+def content_estimator(content: Mapping[str, Any], law: ControlLaw) -> Any:
+    """The Kalman dead-zone adaptation (eq. 9.16) for a law built from ``content``,
+    starting at the law's edges: its side models are the data sheet's at the set's R
+    (it then takes each side's static gain from the law's models, at the R the law
+    follows from the edges when it does)."""
     from core.estimation import KalmanAdaptationConfig, KalmanDeadZoneEstimator
     from core.estimation.models import scaled_models
 
-    law = law_from_content(content)
-    start = law.dead_zone
     r = physical_model_from_content(content).resistance_ohm
-    cfg = KalmanAdaptationConfig(law="9.16", voltage_limit_v=law.config.voltage_limit_v)
-    est = KalmanDeadZoneEstimator(start, cfg, models=scaled_models(DATASHEET_RESISTANCE_OHM / r))
-    low, high = start.dzpos_deg - plan.adapt_swing_deg, start.dzpos_deg + plan.adapt_swing_deg
-    wave = square_wave(low, high)
-    return adapt_online(bench.driver, law, est, round(plan.adapt_s * 1000), wave)
+    cfg = KalmanAdaptationConfig(
+        law="9.16",
+        voltage_limit_v=law.config.voltage_limit_v,
+        follow_law_resistance=law.config.track_resistance_from_edges,
+    )
+    models = scaled_models(DATASHEET_RESISTANCE_OHM / r)
+    return KalmanDeadZoneEstimator(law.dead_zone, cfg, models=models)
+
+
+def adapt_law(
+    driver: LockstepDriver,
+    law: ControlLaw,
+    content: Mapping[str, Any],
+    adapt_s: float,
+    swing_deg: float,
+) -> DeadZone:
+    """Kalman adaptation (eq. 9.16, :func:`content_estimator`) in ``law``'s hook, where
+    it stays, for ``adapt_s`` of a square wave ``swing_deg`` either side of the law's
+    limp-home; returns the adapted estimates."""
+    start = law.dead_zone
+    wave = square_wave(start.dzpos_deg - swing_deg, start.dzpos_deg + swing_deg)
+    est = content_estimator(content, law)
+    return adapt_online(driver, law, est, round(adapt_s * 1000), wave)
+
+
+def adapt(bench: Bench, content: dict[str, Any], plan: CommissionPlan) -> DeadZone:
+    """The commissioning's adaptation stage: the law of ``content`` adapts its edges
+    about the calibrated limp-home; returns the adapted estimates."""
+    law = law_from_content(content)
+    return adapt_law(bench.driver, law, content, plan.adapt_s, plan.adapt_swing_deg)
+
+
+def adapted_battery(
+    driver: LockstepDriver,
+    content: Mapping[str, Any],
+    plan: CommissionPlan | None = None,
+    *,
+    keep_adapting: bool = True,
+) -> tuple[ControlLaw, BatteryResult]:
+    """A set run as a unit runs it with its adaptation on: the law of ``content``
+    adapts (``plan``'s time and swing) and then runs the battery with the adaptation
+    still in its hook, or (``keep_adapting=False``) with the adapted edges and the
+    resistance it took frozen (the law then holds and knocks below the dead-zone,
+    which it does not while an estimator adapts). Returns the law and the battery."""
+    plan = plan or CommissionPlan()
+    law = law_from_content(content)
+    adapt_law(driver, law, content, plan.adapt_s, plan.adapt_swing_deg)
+    if not keep_adapting:
+        law.estimator = None
+    return law, run_battery(driver, law)
 
 
 def _scaling_only(bench: Bench) -> tuple[DeadZoneEstimate, SensorScaling]:
@@ -291,6 +337,10 @@ def commission(
             "b_l_v": est.b_l_v,
             "limp_home_deg": est.limp_home_deg,
         }
+        if plan.controller == "tuned":
+            # the edges are now adapted at the set's R: against them, the adaptation's
+            # edges on a later run measure R (the angle-only law has no current for it)
+            content["controller"]["settings"]["track_resistance_from_edges"] = True
     unit_time = bench.samples * bench.h_s
     battery = None
     if plan.verify:

@@ -132,6 +132,13 @@ class KalmanAdaptationConfig:
         crossings and the edges' support start again (they were gathered around the
         wrong position).
     recover_speed_deg_per_s : see ``recover_position``
+    follow_law_resistance : with ``static_gain_from_law``, take the static gains again
+        at the law's running armature resistance whenever its ``resistance_ratio``
+        changes (the unit's gain in deg/V falls as R rises). For a law that follows R
+        from this estimator's own edges
+        (:attr:`~core.control.law.LawConfig.track_resistance_from_edges`): with the
+        commissioned gain kept, the edges a rest far from limp-home gives drift by
+        ``y (1/K − 1/G(1))`` (8–10 % on ``b_l`` at 120 °C), and their ratio with them
     """
 
     law: str = "9.16"
@@ -150,6 +157,7 @@ class KalmanAdaptationConfig:
     min_edge_gain: float = 0.0005
     recover_position: bool = False
     recover_speed_deg_per_s: float = 75.0
+    follow_law_resistance: bool = False
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
@@ -504,6 +512,7 @@ class KalmanDeadZoneEstimator:
         self._models = dict(models or THESIS_MODELS)
         self._weights = weights or {s: THESIS_WEIGHTS[s].observer for s in SIDE_NAMES}
         self.static_gain_from_law = static_gain_from_law
+        self._follows = static_gain_from_law and cfg.follow_law_resistance
         m = self._models["above"].n_states + 1
         if self._models["below"].n_states + 1 != m:
             raise ValueError("the above and below models must have the same order")
@@ -539,6 +548,8 @@ class KalmanDeadZoneEstimator:
         self._s[S_BL] = initial.b_l_v
         self._s[S_DZ] = initial.dzpos_deg
         self._started = False
+        #: the law's resistance ratio when the static gains were last taken from it
+        self._adopted_ratio = 1.0
         self.fault = False
 
     def _build(self, models: dict[str, DiscreteModel]) -> None:
@@ -572,7 +583,13 @@ class KalmanDeadZoneEstimator:
         their dynamics (``A``) and weights, only ``B`` is scaled. A law without models,
         or one running the thesis' generic models (they carry nothing of the unit nor
         of its temperature), leaves the given gains. Returns True when they changed.
+
+        A law that follows the armature resistance (``resistance_ratio``: the running R
+        over its models') runs at a static gain ∝ 1/R: the gains taken are its models'
+        over that ratio (and :meth:`update` takes them again when the ratio changes, if
+        ``follow_law_resistance``).
         """
+        ratio = self._adopted_ratio = self._law_ratio(law)
         designs = [getattr(law, side, None) for side in SIDE_NAMES]
         law_models = [
             m for m in (getattr(d, "model", None) for d in designs) if isinstance(m, DiscreteModel)
@@ -591,7 +608,7 @@ class KalmanDeadZoneEstimator:
             if not (np.isfinite(target) and target > 0):
                 raise ValueError(f"the law's {side} model has static gain {target} deg/V")
             own = self._models[side]
-            factor = target / float(self._g0[j])
+            factor = target / ratio / float(self._g0[j])
             scaled[side] = make_model(own.A, own.B * factor, own.C, own.D, own.h_s)
         self._build(scaled)
         return True
@@ -644,16 +661,24 @@ class KalmanDeadZoneEstimator:
         self._s[S_RC_SB] = 1.0 if self._x[1, -1] > 0.0 else 0.0
         self._started = True
 
+    @staticmethod
+    def _law_ratio(law: object) -> float:
+        return float(getattr(law, "resistance_ratio", 1.0))
+
     def update(self, law: _Law, angle_deg: float, voltage_v: float) -> DeadZone | None:
         """The hook: one tick's data in, new estimates (or ``None``) out.
 
         The first tick adopts the law's static gains (if ``static_gain_from_law``; one
-        Riccati solution per side, once) and starts the observers at rest.
+        Riccati solution per side) and starts the observers at rest; with
+        ``follow_law_resistance`` they are adopted again whenever the law's resistance
+        ratio changes.
         """
         if not self._started:
             if self.static_gain_from_law:
                 self.adopt_static_gains(law)
             self._start(angle_deg)
+        elif self._follows and self._law_ratio(law) != self._adopted_ratio:
+            self.adopt_static_gains(law)
         u_d = voltage_v - law.compensation_v
         changed = kalman_tick(
             angle_deg,
