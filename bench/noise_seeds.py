@@ -10,7 +10,8 @@ the last ``--hold-ms`` of each step window, the worst step's figure per seed.
 
 ``--estimates calibrated`` runs the set with the dead-zone estimates the start-up
 calibration measured (the content's ``adaptation.converged_from``) instead of the
-adapted ones, to tell what the adaptation's estimates do to the battery.
+adapted ones, ``--estimates rest-position`` only the limp-home it measured at rest (the
+edges adapted), to tell what the adaptation's estimates do to the battery.
 
 .venv/bin/python bench/noise_seeds.py [--controller tuned] [--commission-seeds 41,42,43]
     [--seeds 1001-1020] [--hold-ms 100] [--unit nominal] [--estimates adapted]
@@ -98,7 +99,8 @@ def main() -> None:
     ap.add_argument("--commission-seeds", default="41,42,43")
     ap.add_argument("--seeds", default="1001-1020")
     ap.add_argument("--hold-ms", type=int, default=100)
-    ap.add_argument("--estimates", choices=("adapted", "calibrated"), default="adapted")
+    ap.add_argument("--estimates", choices=("adapted", "calibrated", "rest-position"),
+                    default="adapted")  # fmt: skip
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
     commission_seeds = parse_seeds(args.commission_seeds)
@@ -117,6 +119,8 @@ def main() -> None:
               f"{start['limp_home_deg']:.3f})", flush=True)  # fmt: skip
         if args.estimates == "calibrated":
             dz.update(start)
+        if args.estimates == "rest-position":
+            dz["limp_home_deg"] = start["limp_home_deg"]
         totals.append((cs, run(content, args.unit, seeds, args.hold_ms)))
     for cs, n in totals:
         print(f"commissioning seed {cs}: 16/16 on {n} of {len(seeds)} battery seeds")
