@@ -23,6 +23,7 @@ which are also given one by one).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import re
 import sys
@@ -238,20 +239,25 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     args = parser.parse_args(argv)
     examples = args.fuzz_examples or (3 if args.quick else 14)
+    # with --json, standard output carries the JSON alone: what the parts print (viser's
+    # banner, the multi-unit table) goes to standard error
+    quiet = contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext()
     if args.fuzz_only:
-        fuzz_out = _fuzz(examples)
+        with quiet:
+            fuzz_out = _fuzz(examples)
         print(json.dumps(fuzz_out, indent=2) if args.json else fuzz_out)
         return 0
     t0 = time.monotonic()
     out: dict[str, Any] = {}
-    out.update(_faults(args.quick))
-    roles = _requests()
-    out.update(_kills(args.quick))
-    gaps = _gaps(3.0 if args.quick else 20.0)
-    fuzz = _fuzz(examples)
-    kill = _worker_kill()
-    load = _load(10.0 if args.quick else 60.0)
-    multi = _multi_unit(5.0 if args.quick else 20.0)
+    with quiet:
+        out.update(_faults(args.quick))
+        roles = _requests()
+        out.update(_kills(args.quick))
+        gaps = _gaps(3.0 if args.quick else 20.0)
+        fuzz = _fuzz(examples)
+        kill = _worker_kill()
+        load = _load(10.0 if args.quick else 60.0)
+        multi = _multi_unit(5.0 if args.quick else 20.0)
     out["requests"] = (
         roles["requests"] + fuzz["fuzz_requests"] + kill["worker_kill_requests"]
         + load["load_rest_requests"]

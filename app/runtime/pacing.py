@@ -313,6 +313,11 @@ class Runner:
 #: the rest of the period the control thread sleeps: a SCHED_FIFO thread that never
 #: sleeps is throttled by the kernel (``sched_rt_runtime_us``), every member with it
 SLOT_SPREAD_SHARE = 0.6
+#: the least the control thread sleeps before a frame, even after one that ran long [ns]:
+#: once a CPU's SCHED_FIFO threads have used 95 % of a second (``sched_rt_runtime_us``),
+#: the kernel stops them for the rest of it, ~50 ms without a tick for every member,
+#: where a first slot this much late costs tens of microseconds
+MIN_REST_NS = 100_000
 
 
 class GroupPacer:
@@ -466,9 +471,13 @@ class GroupPacer:
                     done = perf()
                     slept = done
                     target = deadline - spin
-                    if deadline - done > spin:
-                        sleep((target - done) * 1e-9)
+                    nap = target - done
+                    if i == 0 and nap < MIN_REST_NS:
+                        nap = MIN_REST_NS  # never a frame without a sleep
+                    if nap > 0:
+                        sleep(nap * 1e-9)
                         slept = perf()
+                        target = done + nap  # the planned wake-up (overshoot from here)
                     now = slept
                     while now < deadline:
                         now = perf()

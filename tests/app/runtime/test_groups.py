@@ -52,12 +52,14 @@ class GroupClock:
         self.stop_at_tick = stop_at_tick
         self.stalls_ns: dict[int, int] = {}
         self.actions: dict[int, Callable[[], None]] = {}
+        self.naps: list[int] = []  # every sleep [ns]
 
     def perf_counter_ns(self) -> int:
         self.now_ns += 1_000
         return self.now_ns
 
     def sleep(self, seconds: float) -> None:
+        self.naps.append(round(seconds * 1e9))
         tick = self.lead.loop.tick_index
         self.now_ns += round(seconds * 1e9) + self.stalls_ns.pop(tick, 0)
         action = self.actions.pop(tick, None)
@@ -251,6 +253,33 @@ def test_each_member_ticks_in_a_slot_of_its_own_so_lateness_does_not_add_up(
         assert abs((b - a) - spacing) < 10_000
     for m in members:
         _untouched(m, m.loop.voltage_v, m.loop.tick_index)
+
+
+def test_the_control_thread_sleeps_every_frame_even_when_the_frame_runs_long(
+    members: list[Member], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    wakes: dict[int, list[tuple[int, int]]] = {}
+    holder: list[GroupClock] = []
+
+    def script(clock: GroupClock) -> None:
+        holder.append(clock)
+        _costly_ticks(members, 400_000, wakes)(clock)  # 3 x 400 µs: every frame too long
+        lead = members[0].runner
+        real = lead.hosted_tick
+
+        def tick(now: int, late: int, missed: int) -> int:
+            if lead.loop.tick_index >= 100:  # stop here too: a pacer that never sleeps
+                clock.pacer.close()  # never reaches the clock's sleep, which stops it
+            return int(real(now, late, missed))
+
+        lead.hosted_tick = tick  # type: ignore[method-assign]
+
+    _run_group(members, monkeypatch, 100, script, slots=4)
+    naps = holder[0].naps
+    # one sleep per frame, never shorter than the rest the kernel's RT limit needs
+    assert len(naps) >= 90 and min(naps) >= pacing.MIN_REST_NS
+    for m in members:  # and the overload shows as missed deadlines
+        assert int(m.segment.header[L.H_OVERRUNS]) > 0
 
 
 def test_a_joining_member_takes_the_slot_a_leaving_one_freed(
