@@ -11,6 +11,7 @@ import pytest
 
 from app.runtime import (
     DriverSpec,
+    HealthSnapshot,
     Mode,
     RuntimeCommandError,
     RuntimeConfig,
@@ -70,14 +71,19 @@ def _realtime_config(**kwargs: object) -> RuntimeConfig:
     )
 
 
-@pytest.mark.slow
-def test_realtime_idle_lateness_and_the_watchdog_on_sigstop() -> None:
-    rt = UnitRuntime(_realtime_config(watchdog_limit_s=5e-3))
-    rt.start()
-    try:
-        print("\n" + rt.ready_info["line"])
-        with pytest.raises(RuntimeCommandError, match="lockstep"):
-            rt.run_ticks(10)
+#: idle attempts the machine may spoil with a stall of its own (see _idle_in_voltage_mode)
+IDLE_ATTEMPTS = 3
+
+
+def _idle_in_voltage_mode(rt: UnitRuntime) -> HealthSnapshot:
+    """Two seconds at 1.5 V in voltage mode; the health after them.
+
+    This host pauses a CPU for several ms now and then; a pause longer than the
+    watchdog limit trips it, which is the runtime doing its job. An attempt that
+    faulted counts as the machine's only when the worker recorded a stall in it;
+    then the fault is reset and the idle run repeated. A fault without a stall fails.
+    """
+    for _ in range(IDLE_ATTEMPTS):
         rt.set_voltage(1.5)
         rt.set_mode("voltage")
         before = rt.health()
@@ -88,10 +94,26 @@ def test_realtime_idle_lateness_and_the_watchdog_on_sigstop() -> None:
             f"realtime idle 2 s: {n} ticks, lateness p50 {p50 * 1e6:.0f} µs, "
             f"p99 {p99 * 1e6:.0f} µs, max {h.lateness_max_s * 1e6:.0f} µs, "
             f"overruns {h.overruns}, longest run {h.longest_overrun_run}, "
-            f"compute last {h.compute_last_s * 1e6:.0f} µs"
+            f"compute last {h.compute_last_s * 1e6:.0f} µs, stalls {h.stalls - before.stalls}"
         )
         assert 1500 <= n <= 2100  # about 1 kHz of wall clock
-        assert p99 < 5e-3  # generous: shared machines are noisy
+        if h.faults == RuntimeFault.NONE:
+            assert p99 < 5e-3  # generous: shared machines are noisy
+            return h
+        assert h.stalls > before.stalls, f"faulted without a recorded stall: {h.faults!r}"
+        rt.reset_fault()
+    raise AssertionError(f"the machine stalled the worker in all {IDLE_ATTEMPTS} idle runs")
+
+
+@pytest.mark.slow
+def test_realtime_idle_lateness_and_the_watchdog_on_sigstop() -> None:
+    rt = UnitRuntime(_realtime_config(watchdog_limit_s=5e-3))
+    rt.start()
+    try:
+        print("\n" + rt.ready_info["line"])
+        with pytest.raises(RuntimeCommandError, match="lockstep"):
+            rt.run_ticks(10)
+        h = _idle_in_voltage_mode(rt)
         assert h.mode == Mode.VOLTAGE and h.faults == RuntimeFault.NONE
 
         # stall the worker: the watchdog must force the motor off by itself
