@@ -11,7 +11,11 @@ view instead and draws it (software WebGL), and its CPU is counted as well.
 
 Prints, for both phases, the loop's lateness p50/p99/max and overruns over the phase, the
 CPU the app side (this process) and the browser used, and the ratios on/off; the 3D
-view's CPU share is the app side's extra CPU (plus the browser's) per wall second.
+view's CPU share is the app side's extra CPU (plus the browser's) per wall second. Then a
+phase with the plate at rest (0 V: nothing new to draw; viser's client draws on demand,
+so only its 1 s heartbeat frame remains) and, with ``--browser``, the same with viser's
+default lighting (environment map, shadows) as the baseline of the same run: the
+browser's CPU at rest, the view's lighting against the default.
 
     .venv/bin/python bench/view3d_cost.py [--duration-s 30] [--port 8621] [--browser]
 """
@@ -30,7 +34,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from app.runtime import DriverSpec, RuntimeConfig, UnitRuntime
+from app.runtime import DriverSpec, RuntimeCommandError, RuntimeConfig, UnitRuntime
 
 UNIT_ID = 1
 TICK_S = os.sysconf("SC_CLK_TCK")
@@ -139,8 +143,7 @@ def _phase(
     browser: subprocess.Popen[bytes] | None, counter: list[int],
 ) -> Phase:  # fmt: skip
     if rt.health().faults:  # latched before the phase (e.g. while a browser started)
-        rt.reset_fault()
-        rt.set_mode("voltage")
+        _recover(rt)
     reader = rt.reader()
     before = rt.health()
     worker_pid = before.pid
@@ -154,11 +157,14 @@ def _phase(
     while (now := time.monotonic()) < t0 + duration_s:
         if rt.health().faults:  # a latched fault (an overrun) stops the motor: count, go on
             faults += 1
-            rt.reset_fault()
-            rt.set_mode("voltage")
+            _recover(rt)
         if now >= next_switch:  # the plate opens, then the springs pull it back
             high = not high
-            rt.set_voltage(high_v if high else 0.0)
+            try:
+                rt.set_voltage(high_v if high else 0.0)
+            except RuntimeCommandError:  # latched since the check above
+                faults += 1
+                _recover(rt)
             next_switch += switch_s
         time.sleep(0.05)  # the app side reads the ring at ~20 Hz, as a streamer does
         _, seq, _ = reader.read_since(seq)
@@ -181,6 +187,12 @@ def _phase(
     )
 
 
+def _recover(rt: UnitRuntime) -> None:
+    """Reset a latched fault (this machine's stalls trip the loop now and then) and go on."""
+    rt.reset_fault()
+    rt.set_mode("voltage")
+
+
 def _phase_max(hist: Any) -> float:
     """The upper edge of the highest non-empty 1 µs bin of a phase's lateness histogram [s]
     (the last bin holds everything from 10 ms)."""
@@ -188,6 +200,37 @@ def _phase_max(hist: Any) -> float:
 
     nz = np.nonzero(hist)[0]
     return float(nz[-1] + 1) * 1e-6 if len(nz) else float("nan")
+
+
+def _ratio(a: float, b: float) -> str:
+    return f"{a / b:.2f}" if b > 0 else "n/a"
+
+
+def _per_s(cpu_s: float, phase: Phase) -> str:
+    return f"{100 * cpu_s / phase.wall_s:.1f} %"
+
+
+def _compare(on: Phase, off: Phase, browser: bool) -> None:
+    """The loop's lateness and the CPU with the view on against off."""
+    extra = (on.app_cpu_s / on.wall_s - off.app_cpu_s / off.wall_s) + on.browser_cpu_s / on.wall_s
+    print(
+        f"  ratio on/off: lateness p50 {_ratio(on.p50_s, off.p50_s)}, "
+        f"p99 {_ratio(on.p99_s, off.p99_s)}, max {_ratio(on.max_s, off.max_s)}; "
+        f"overruns {off.overruns} → {on.overruns}"
+    )
+    print(
+        f"  3D view CPU share: {100 * extra:.1f} % of one core "
+        f"({os.cpu_count()} CPUs here); app side on/off "
+        f"{_ratio(on.app_cpu_s / on.wall_s, off.app_cpu_s / off.wall_s)}; "
+        f"{on.scene_messages / on.wall_s:.1f} scene messages/s"
+        + ("" if browser else " to each viewer (no drawing: add --browser)")
+    )
+
+
+def _viser_default_lighting(scene: Any) -> None:
+    """What a viser scene lights with unless told otherwise: the baseline of the same run."""
+    scene.configure_environment_map()
+    scene.configure_default_lights(enabled=True, cast_shadow=True)
 
 
 def main() -> None:
@@ -239,25 +282,23 @@ def main() -> None:
         label = "3D on" + (" (browser)" if browser else f" ({args.clients} viewer)")
         on = _phase(rt, label, args.duration_s, args.high_v, args.switch_s, browser, counter)
         print(on.line())
-
-        def ratio(a: float, b: float) -> str:
-            return f"{a / b:.2f}" if b > 0 else "n/a"
-
-        extra = (
-            on.app_cpu_s / on.wall_s - off.app_cpu_s / off.wall_s
-        ) + on.browser_cpu_s / on.wall_s
-        print(
-            f"  ratio on/off: lateness p50 {ratio(on.p50_s, off.p50_s)}, "
-            f"p99 {ratio(on.p99_s, off.p99_s)}, max {ratio(on.max_s, off.max_s)}; "
-            f"overruns {off.overruns} → {on.overruns}"
-        )
-        print(
-            f"  3D view CPU share: {100 * extra:.1f} % of one core "
-            f"({os.cpu_count()} CPUs here); app side on/off "
-            f"{ratio(on.app_cpu_s / on.wall_s, off.app_cpu_s / off.wall_s)}; "
-            f"{on.scene_messages / on.wall_s:.1f} scene messages/s"
-            + ("" if browser else " to each viewer (no drawing: add --browser)")
-        )
+        _compare(on, off, browser is not None)
+        still = _phase(rt, "still", args.duration_s, 0.0, args.switch_s, browser, counter)
+        print(still.line() + "  (plate at rest: nothing new to draw)")
+        if browser is not None:
+            _viser_default_lighting(view.server.scene)
+            time.sleep(2.0)  # the environment map reaches the browser
+            default = _phase(
+                rt, "default lighting, still", args.duration_s, 0.0, args.switch_s, browser, counter
+            )
+            print(default.line())
+            print(
+                f"  browser CPU at rest: {_per_s(still.browser_cpu_s, still)} with the view's "
+                f"lighting, {_per_s(default.browser_cpu_s, default)} with viser's default "
+                f"(environment map and shadows): ratio "
+                f"{_ratio(still.browser_cpu_s / still.wall_s, default.browser_cpu_s / default.wall_s)}"  # noqa: E501
+                f"; moving {_per_s(on.browser_cpu_s, on)}"
+            )
     finally:
         stop.set()
         if browser is not None:

@@ -39,6 +39,13 @@ GHOST_COLOR = (232, 163, 61)
 BORE_COLOR = (160, 168, 180)
 MARKER_REACH_M = 0.016  # the limp-home marker sticks out of the bore by this much
 LIMP_COLOR = (34, 197, 94)
+#: lighting: viser's client draws on demand (a frame per change, plus a 1 s heartbeat), so
+#: what an idle view costs is what one frame costs. Without a GPU (software WebGL) the
+#: default image-based environment map and shadow maps are most of a frame; a hemisphere
+#: light gives the same shading of a few grey tubes and a plate for a fraction of it
+HEMISPHERE_SKY = (255, 255, 255)
+HEMISPHERE_GROUND = (70, 74, 82)
+HEMISPHERE_INTENSITY = 2.0
 
 
 @dataclass(frozen=True)
@@ -83,6 +90,7 @@ class ThrottleScene:
             control_width="small",
             brand_color=(59, 130, 246),
         )
+        self._light_cheaply(scene)
         bore_v, bore_f = g.tube_mesh(
             g.BORE_RADIUS_M + g.BORE_WALL_M, g.BORE_LENGTH_M, "x", g.BORE_RADIUS_M
         )
@@ -124,6 +132,18 @@ class ThrottleScene:
         cam.look_at = (0.0, 0.0, 0.0)
         cam.up = (0.0, 0.0, 1.0)
         self.state = PlateState(None, None, None)
+
+    @staticmethod
+    def _light_cheaply(scene: Any) -> None:
+        """Direct lights without shadows and a hemisphere light instead of the environment map."""
+        scene.configure_environment_map(hdri=None)
+        scene.configure_default_lights(enabled=True, cast_shadow=False)
+        scene.add_light_hemisphere(
+            "/lights/hemisphere",
+            sky_color=HEMISPHERE_SKY,
+            ground_color=HEMISPHERE_GROUND,
+            intensity=HEMISPHERE_INTENSITY,
+        )
 
     def show(self, state: PlateState) -> None:
         """Turn the plate, the ghost and the limp-home marker to ``state``."""

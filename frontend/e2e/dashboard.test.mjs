@@ -13,6 +13,9 @@ const BIN = process.env.THROTTLELAB_BIN ?? join(here, "../../.venv/bin/throttlel
 const ARTIFACTS = process.env.ARTIFACTS ?? join(here, "../../test-artifacts/frontend");
 const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
 const SERIAL = "E2E-0001";
+// the 3D view at rest: viser's client draws on demand plus a heartbeat a second
+const IDLE_WINDOW_MS = 4000;
+const MAX_IDLE_FRAMES = 12;
 // a fresh folder per run: screenshots numbered by an earlier run must not linger
 rmSync(ARTIFACTS, { recursive: true, force: true });
 mkdirSync(ARTIFACTS, { recursive: true });
@@ -72,6 +75,12 @@ before(async () => {
     ],
   });
   const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
+  // counts animation frames in every frame of the page (the 3D view's iframe among them)
+  await context.addInitScript(() => {
+    window.__animationFrames = 0;
+    const request = window.requestAnimationFrame.bind(window);
+    window.requestAnimationFrame = (cb) => request((t) => (window.__animationFrames++, cb(t)));
+  });
   page = await context.newPage();
   page.on("pageerror", (e) => console.error("page error:", e.message));
   await page.goto(backend.url);
@@ -178,6 +187,16 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     await page.frameLocator("[data-testid=view3d]").locator("canvas").first().waitFor({ timeout: 30000 });
     await frame.scrollIntoViewIfNeeded(); // chromium does not paint an off-screen frame's WebGL
     await page.waitForTimeout(2000);
+    // the plate holds 60°: nothing new to draw, so the view draws only viser's 1 s heartbeat
+    // (a continuous loop would draw every animation frame, tens a second)
+    const viewer = page.frames().find((f) => f.url().startsWith(src));
+    assert.ok(viewer, "the 3D view's frame");
+    const frames = () => viewer.evaluate(() => window.__animationFrames);
+    const before = await frames();
+    await page.waitForTimeout(IDLE_WINDOW_MS);
+    const idleFrames = (await frames()) - before;
+    console.log(`3D view at rest: ${idleFrames} animation frames in ${IDLE_WINDOW_MS / 1000} s`);
+    assert.ok(idleFrames <= MAX_IDLE_FRAMES, `the 3D view drew ${idleFrames} frames at rest`);
     await page.evaluate(() => window.scrollTo(0, 0)); // the full-page shot from the top
     const p99 = await page.getByTestId("lateness-p99").textContent();
     assert.match(p99, /ms/);

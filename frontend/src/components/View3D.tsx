@@ -50,8 +50,8 @@ export function View3D({ unitId }: { unitId: number }) {
       <ErrorNote error={error} />
       {src && !shown && (
         <p className="muted small" data-testid="view3d-hidden">
-          Hidden. The view redraws continuously: on a station without a graphics card it costs the CPU the
-          real-time loop needs.
+          Hidden. The view draws when the plate or the reference moves (and once a second besides); on a
+          station without a graphics card each of those frames costs CPU the real-time loop may need.
         </p>
       )}
       {src && shown ? (

@@ -159,3 +159,30 @@ def test_the_scene_is_sent_only_when_something_visible_changed(view):
     # "waiting for telemetry", the first angle, the move, the new reference: nothing else
     assert shown == [None, 20.0, 20.5, 20.5]
     assert v.scene.ghost.visible
+
+
+def _scene_messages(server: Any) -> list[dict[str, Any]]:
+    """The scene state a viewer that connects now receives, decoded from a .viser recording
+    (zstd: [8 B inner size][8 B msgpack length][msgpack {"messages": [(t, message), …]}])."""
+    import msgspec
+    import zstandard
+
+    blob = server.get_scene_serializer().serialize()
+    inner = zstandard.ZstdDecompressor().decompress(blob[8:], max_output_size=1 << 26)
+    n = int.from_bytes(inner[:8], "little")
+    return [m for _, m in msgspec.msgpack.decode(inner[8 : 8 + n])["messages"]]
+
+
+def test_the_view_lights_without_environment_map_or_shadows(view):
+    """A viewer draws a frame per change and a heartbeat; a frame must be cheap in software
+    WebGL, so the view replaces viser's image-based lighting and shadow maps."""
+    v, _ = view
+    messages = _scene_messages(v.server)
+    by_type: dict[str, dict[str, Any]] = {m["type"]: m for m in messages}  # the last of each
+    assert by_type["EnvironmentMapMessage"]["hdri_data"] is None
+    assert by_type["EnableLightsMessage"] == {
+        "type": "EnableLightsMessage",
+        "enabled": True,
+        "cast_shadow": False,
+    }
+    assert by_type["HemisphereLightMessage"]["props"]["intensity"] > 0
