@@ -14,7 +14,9 @@ Units:  .venv/bin/python bench/loop_jitter.py --units 1,4,16 [--duration-s 20]
         lateness p50/p99/max, overruns and the longest run of consecutive overruns per
         unit and overall, after the tick budget: the share of a unit's tick taken by the
         simulator's step, the law and the ring write, checked against the slot a unit
-        has at the configured units per core (``Settings.runtime_units_per_core``).
+        has at the configured units per core (``Settings.runtime_units_per_core``), and
+        the machine's own pauses on that CPU as the baseline of the same run
+        (``bench/host_pauses.py``: a 1 ms loop that does nothing).
 Loaded: .venv/bin/python bench/loop_jitter.py --loaded [--duration-s 60]
         starts the app (uvicorn, loopback, temp data dir, realtime pacing) with one
         simulated unit connected, measures that unit's worker idle, then while a load
@@ -34,7 +36,10 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.runtime import (
     DriverSpec,
@@ -46,6 +51,7 @@ from app.runtime import (
 )
 from app.runtime.pacing import SLOT_SPREAD_SHARE
 from app.runtime.stalls import StallRecord
+from bench.host_pauses import measure_host_pauses
 
 STALL_THRESHOLD_S = RuntimeConfig().stall_threshold_s
 
@@ -603,6 +609,10 @@ def run_units(counts: list[int], duration_s: float) -> dict[int, list[UnitRow]]:
     budget = tick_budget(realtime_cpus()[0])
     for line in budget.lines(Settings().runtime_units_per_core):
         print(line)
+    host = measure_host_pauses(realtime_cpus()[0], duration_s)
+    print(host.line())
+    print(f"  {host.late_counts[-1]} pause(s) of more than 4 ms: each one is a run of more "
+          "than 3 missed deadlines in any loop on this CPU")  # fmt: skip
     out = {}
     for n in counts:
         rows = measure_units(n, duration_s)
