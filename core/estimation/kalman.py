@@ -77,13 +77,23 @@ S_NU, S_NL, S_NDZ, S_TICKS, S_CAND, S_PEND_DIR, S_PREV_SIGN = 9, 10, 11, 12, 13,
 S_SIDE, S_SIDE_N, S_PEND_POS = 16, 17, 18
 # position recovery: coarse crossings, independent of the position estimate
 S_RC_DIR, S_RC_POS, S_RC_UP, S_RC_DN, S_RC_NUP, S_RC_NDN, S_RC_SA, S_RC_SB = range(19, 27)
-N_S = 27
+# the swing's coarse crossings: direction (0: none yet), count and positions; the count
+# and positions of a swing that ended before the other direction had any
+S_RC_SWING_DIR, S_RC_SWING_N = 27, 28
+S_RC_SWING_C = 29  # RECOVER_CANDIDATES slots
+S_RC_PREV_N = 33
+S_RC_PREV_C = 34  # RECOVER_CANDIDATES slots
+# the edges as they were given, before any update made around a wrong position
+S_BU_GIVEN, S_BL_GIVEN = 38, 39
+N_S = 40
 #: samples over which the plate's motion at a sign change is taken (position recovery)
 RECOVER_SPAN = 4
 #: samples back to where a coarse crossing must have come from (< HIST)
 RECOVER_LOOKBACK = 60
 #: coarse crossings averaged per direction (a running mean over about this many)
 RECOVER_MEAN = 4.0
+#: coarse crossings kept per swing (later ones in the same swing are not)
+RECOVER_CANDIDATES = 4
 HIST = 64
 
 
@@ -127,10 +137,14 @@ class KalmanAdaptationConfig:
         margin above 60 ms before (a swing back from an overshoot does not), or the
         lower one turning negative likewise upwards, is a coarse crossing once the plate
         is two margins past it (or half a margin with that ``x_e`` past half the other
-        edge, as the fine trigger confirms). With coarse crossings of both directions,
-        a mean more than ``side_margin_deg`` from the estimate replaces it; the fine
-        crossings and the edges' support start again (they were gathered around the
-        wrong position).
+        edge, as the fine trigger confirms). The observer of the side the plate left
+        also changes sign where the law brakes or its compensation switches sides at the
+        wrong estimate, so a swing may hold several such crossings; the plate's is the
+        one nearest the other direction's (see ``_end_swing``). With coarse crossings
+        of both directions, a mean more than ``side_margin_deg`` from the estimate
+        replaces it; the fine crossings and the edges' support start again, and the
+        edges return to the given ones (updates made around the wrong position are
+        biased by its error over the static gain).
     recover_speed_deg_per_s : see ``recover_position``
     follow_law_resistance : with ``static_gain_from_law``, take the static gains again
         at the law's running armature resistance whenever its ``resistance_ratio``
@@ -240,6 +254,79 @@ def _record_crossing(down: bool, pos: float, p: np.ndarray, s: np.ndarray, buf: 
 
 
 @njit(cache=True)
+def _enter_crossing(direction: float, at: float, s: np.ndarray) -> None:
+    """One crossing into the running mean of its direction (1: down, -1: up)."""
+    if direction > 0.0:
+        s[S_RC_NDN] += 1.0
+        s[S_RC_DN] += (at - s[S_RC_DN]) / min(s[S_RC_NDN], RECOVER_MEAN)
+    else:
+        s[S_RC_NUP] += 1.0
+        s[S_RC_UP] += (at - s[S_RC_UP]) / min(s[S_RC_NUP], RECOVER_MEAN)
+
+
+@njit(cache=True)
+def _nearest(s: np.ndarray, first: int, n: int, to: float) -> float:
+    """Of the ``n`` positions from ``s[first]`` the one nearest ``to``."""
+    best = s[first]
+    for i in range(1, n):
+        if abs(s[first + i] - to) < abs(best - to):
+            best = s[first + i]
+    return best
+
+
+@njit(cache=True)
+def _end_swing(s: np.ndarray) -> None:
+    """Enter the crossing of the swing that ended (its direction ``S_RC_SWING_DIR``).
+
+    The plate crosses limp-home once per swing, and the up and down crossings meet
+    there; the observer of the side the plate left also changes sign where the law's
+    compensation switches sides or the plate brakes. So of a swing's crossings the one
+    nearest the other direction's crossings is the plate's: nearest their mean once
+    there is one, else (the first swings) the closest pair of this and the swing before.
+    """
+    direction = s[S_RC_SWING_DIR]
+    n = int(s[S_RC_SWING_N])
+    other = s[S_RC_NUP] if direction > 0.0 else s[S_RC_NDN]
+    if other > 0.0:
+        mean = s[S_RC_UP] if direction > 0.0 else s[S_RC_DN]
+        _enter_crossing(direction, _nearest(s, S_RC_SWING_C, n, mean), s)
+        return
+    m = int(s[S_RC_PREV_N])
+    if m == 0:  # the first swing: keep its crossings for the next one
+        for i in range(n):
+            s[S_RC_PREV_C + i] = s[S_RC_SWING_C + i]
+        s[S_RC_PREV_N] = n
+        return
+    gap, a, b = np.inf, 0.0, 0.0
+    for i in range(m):
+        c = _nearest(s, S_RC_SWING_C, n, s[S_RC_PREV_C + i])
+        if abs(c - s[S_RC_PREV_C + i]) < gap:
+            gap, a, b = abs(c - s[S_RC_PREV_C + i]), s[S_RC_PREV_C + i], c
+    _enter_crossing(-direction, a, s)
+    _enter_crossing(direction, b, s)
+    s[S_RC_PREV_N] = 0.0
+
+
+@njit(cache=True)
+def _swing_ended(direction: float, s: np.ndarray) -> bool:
+    """Take a confirmed coarse crossing (``direction`` 1: down, -1: up at ``S_RC_POS``)
+    into its swing; True when it began a new swing, so the one before was entered."""
+    if s[S_RC_SWING_DIR] == direction:
+        n = int(s[S_RC_SWING_N])
+        if n < RECOVER_CANDIDATES:
+            s[S_RC_SWING_C + n] = s[S_RC_POS]
+            s[S_RC_SWING_N] = n + 1
+        return False
+    ended = s[S_RC_SWING_DIR] != 0.0
+    if ended:
+        _end_swing(s)
+    s[S_RC_SWING_DIR] = direction
+    s[S_RC_SWING_C] = s[S_RC_POS]
+    s[S_RC_SWING_N] = 1.0
+    return ended
+
+
+@njit(cache=True)
 def _recover(
     angle_deg: float, xa: float, xb: float, hk: int, p: np.ndarray, s: np.ndarray, buf: np.ndarray
 ) -> bool:
@@ -277,12 +364,8 @@ def _recover(
     if past < 2.0 * margin and not (past >= 0.5 * margin and xw > thr):
         return False
     s[S_RC_DIR] = 0.0
-    if direction > 0.0:
-        s[S_RC_NDN] += 1.0
-        s[S_RC_DN] += (s[S_RC_POS] - s[S_RC_DN]) / min(s[S_RC_NDN], RECOVER_MEAN)
-    else:
-        s[S_RC_NUP] += 1.0
-        s[S_RC_UP] += (s[S_RC_POS] - s[S_RC_UP]) / min(s[S_RC_NUP], RECOVER_MEAN)
+    if not _swing_ended(direction, s):
+        return False
     if s[S_RC_NUP] == 0.0 or s[S_RC_NDN] == 0.0:
         return False
     coarse = 0.5 * (s[S_RC_UP] + s[S_RC_DN])
@@ -299,6 +382,8 @@ def _recover(
     s[S_PEND_DIR] = 0.0
     s[S_NU] = 0.0
     s[S_NL] = 0.0
+    s[S_BU] = s[S_BU_GIVEN]
+    s[S_BL] = s[S_BL_GIVEN]
     return True
 
 
@@ -545,6 +630,8 @@ class KalmanDeadZoneEstimator:
         self._s = np.zeros(N_S)
         self._buf = np.zeros(HIST + 2 * int(self._p[P_NHALF]))
         self._s[S_BU] = initial.b_u_v
+        self._s[S_BU_GIVEN] = initial.b_u_v
+        self._s[S_BL_GIVEN] = initial.b_l_v
         self._s[S_BL] = initial.b_l_v
         self._s[S_DZ] = initial.dzpos_deg
         self._started = False
