@@ -10,7 +10,9 @@ For each unit of ``spread:SEED:0..N-1`` the ``throttlelab adapt`` loop (the tune
 
 The estimator runs as ``throttlelab adapt`` runs it: position recovery on unless
 ``--no-recover-position``. It prints the share converged (every estimate within
-5 % / 0.2° to the end of the run) and the slowest and failing units. Run, e.g.:
+5 % / 0.2° to the end of the run) and the slowest and failing units. The square wave
+swings ±3.5° about the plate's measured rest, as ``throttlelab adapt`` runs it;
+``--levels 14,21`` gives the fixed wave the experiment used before, for comparison. Run, e.g.:
     .venv/bin/python bench/adapt_convergence.py --seed 7777 --units 100 --start rest
 """
 
@@ -54,7 +56,12 @@ def main() -> None:
         "--no-recover-position", dest="recover", action="store_false", help="as in adapt"
     )
     ap.add_argument("--physics", default="datasheet", choices=("datasheet", "truth"))
+    ap.add_argument(
+        "--levels", default=None, metavar="LOW,HIGH",
+        help="the square wave's levels [deg] (default: ±3.5° about the measured rest)",
+    )  # fmt: skip
     args = ap.parse_args()
+    low, high = (float(v) for v in args.levels.split(",")) if args.levels else (None, None)
     t0 = time.perf_counter()
     times: list[float] = []
     failed: list[str] = []
@@ -71,6 +78,8 @@ def main() -> None:
             dzpos_from_rest=from_rest,
             recover_position=args.recover,
             physics=args.physics,
+            low_deg=low,
+            high_deg=high,
         )
         if run.converged_s is None:
             f = run.final
@@ -87,7 +96,8 @@ def main() -> None:
         f"start {args.start}: {len(times)}/{n} converged within {args.duration_s:g} s "
         f"({100.0 * len(times) / n:.0f} %), spread seed {args.seed} units "
         f"{args.first}..{args.first + n - 1} at {args.temperature_c:g} °C, "
-        f"position recovery {'on' if args.recover else 'off'}"
+        f"position recovery {'on' if args.recover else 'off'}, square wave "
+        + (f"{low:g}/{high:g}°" if args.levels else "±3.5° about the measured rest")
     )
     if times:
         print(

@@ -6,8 +6,9 @@ campaign and benchmark scripts refuse to call a development seed a report seed.
 
 from __future__ import annotations
 
-#: spread seeds whose units the commissioning and the laws were tuned on
-DEVELOPMENT_SPREAD_SEEDS = (0, 11, 404)
+#: spread seeds whose units the commissioning and the laws were tuned on (7373 and 8484:
+#: the Kalman position recovery's swing rule was chosen on them)
+DEVELOPMENT_SPREAD_SEEDS = (0, 11, 404, 7373, 8484)
 #: noise seeds of the simulated units during that tuning
 DEVELOPMENT_NOISE_SEEDS = (1, 3, 5, 6, 7)
 #: spread seeds for reported figures (never tuned on)

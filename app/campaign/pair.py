@@ -17,7 +17,7 @@ Dead-zone estimates under ``truth`` physics (``dead_zone``):
   ``dead_zone_source`` and ``calibration_error``;
 * ``adapted`` — what a unit on the line goes through: start-up calibration, then
   ``ADAPT_S`` of Kalman adaptation (eq. 9.16) in the closed loop with a square wave
-  through the dead-zone (``ADAPT_SWING_DEG`` either side of the limp-home position the
+  through the dead-zone (``adaptation.SWING_DEG`` either side of the limp-home position the
   adaptation starts from, so both crossings are alike), starting from the calibration
   (or, if it failed, from the data-sheet values), all on the same simulated unit; the
   battery then runs on a fresh law with the adapted estimates (what an approved
@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from app.experiments import commission
-from app.experiments.adaptation import adapt, make_estimator, square_wave
+from app.experiments.adaptation import SWING_DEG, adapt, make_estimator, square_wave
 from app.experiments.battery import run_battery
 from app.experiments.calibration import calibrate
 from core.battery import BATTERY
@@ -49,11 +49,6 @@ PHYSICS = ("measured", "truth")
 #: seconds of online adaptation per pair: the time the adaptation is given to converge
 #: from poor start values
 ADAPT_S = 10.0
-#: the adaptation's square wave swings this far either side of the limp-home position
-#: it starts from [deg]: centred on the unit's own limp-home, so it crosses the dead
-#: zone by the same amount on both sides whatever the unit (a wave at fixed angles
-#: crosses an off-centre unit unevenly and biases its position estimate)
-ADAPT_SWING_DEG = 3.5
 
 
 @dataclass(frozen=True)
@@ -90,7 +85,7 @@ def _adapted(
     est = make_estimator("kalman", start, unit, task.temperature_c, "9.16")
     law = make_law(task.controller, unit, start, temperature_c=task.temperature_c)
     centre = start.dzpos_deg
-    wave = square_wave(centre - ADAPT_SWING_DEG, centre + ADAPT_SWING_DEG)
+    wave = square_wave(centre - SWING_DEG, centre + SWING_DEG)
     return adapt(driver, law, est, round(ADAPT_S * 1000), wave)
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from app.experiments.adaptation import ADAPTATION_PHYSICS, run_adaptation
+from app.experiments.adaptation import ADAPTATION_PHYSICS, SWING_DEG, run_adaptation
 from core.control import DeadZone
 from core.control.factory import CONTROLLERS
 from core.estimation import ESTIMATORS, LAWS
@@ -30,7 +30,8 @@ def register(subparsers: Any) -> None:
         help="online dead-zone adaptation (Kalman, RLS, Lyapunov), scored against the truth",
         description=(
             "Run the closed loop on a simulated unit with a 1 Hz square-wave reference "
-            "through the dead-zone and an adaptation law in the control law's hook; print "
+            f"{SWING_DEG:g}° either side of where the plate rests with the motor off, through the "
+            "dead-zone, and an adaptation law in the control law's hook; print "
             "the estimates, their errors against the unit's truth and the convergence time."
         ),
     )

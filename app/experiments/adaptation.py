@@ -1,7 +1,8 @@
 """Online dead-zone adaptation in the closed loop, on a simulated unit against its truth.
 
 The closed loop runs in lockstep at 1 ms with a 1 Hz square-wave reference through the
-dead-zone (``low_deg`` ↔ ``high_deg``, :func:`adapt`), the chosen estimator in
+dead-zone (``low_deg`` ↔ ``high_deg``, by default ``SWING_DEG`` either side of the
+plate's measured rest; :func:`adapt`), the chosen estimator in
 the control law's hook, from the given starting estimates. The truth is the unit's
 dead-zone edges at its temperature (they scale with the armature resistance) and its
 limp-home position.
@@ -48,6 +49,11 @@ REST_SETTLE_SAMPLES = 300
 REST_AVERAGE_SAMPLES = 200
 #: the square wave's half period [samples]: 1 Hz at 1 ms
 HALF_PERIOD_SAMPLES = 500
+#: the square wave's levels either side of the plate's measured rest [deg], as the
+#: commissioning's adaptation swings about its calibrated limp-home: the rests on both
+#: sides are as far from limp-home whatever the unit's limp-home, so the edges' bias
+#: from a static gain the data sheet has wrong (∝ that distance) is the same on both
+SWING_DEG = 3.5
 
 
 @dataclass(frozen=True)
@@ -240,8 +246,8 @@ def run_adaptation(
     temperature_c: float = 20.0,
     seed: int = 1,
     kalman_law: str = "9.16",
-    low_deg: float = 14.0,
-    high_deg: float = 21.0,
+    low_deg: float | None = None,
+    high_deg: float | None = None,
     history_every_s: float = 0.1,
     dzpos_from_rest: bool = False,
     recover_position: bool = False,
@@ -256,7 +262,9 @@ def run_adaptation(
 
     With ``dzpos_from_rest`` the starting position estimate is the measured rest angle
     (:func:`measure_rest_position`, before the loop starts) instead of
-    ``initial.dzpos_deg``; the rest measurement's time is not counted in the run.
+    ``initial.dzpos_deg``; without ``low_deg`` and ``high_deg`` the square wave swings
+    ``SWING_DEG`` either side of that rest (measured then in any case). The rest
+    measurement's time is not counted in the run.
     """
     from core.plant.datasheet import type_datasheet
     from hardware.simulated import SimulatedThrottle
@@ -264,8 +272,13 @@ def run_adaptation(
     if physics not in ADAPTATION_PHYSICS:
         raise ValueError(f"physics={physics!r}: use one of {', '.join(ADAPTATION_PHYSICS)}")
     driver = SimulatedThrottle(unit, seed=seed, temperature_c=temperature_c)
+    levels_from_rest = low_deg is None or high_deg is None
+    rest = measure_rest_position(driver) if dzpos_from_rest or levels_from_rest else 0.0
     if dzpos_from_rest:
-        initial = DeadZone(initial.b_u_v, initial.b_l_v, measure_rest_position(driver))
+        initial = DeadZone(initial.b_u_v, initial.b_l_v, rest)
+    if levels_from_rest:
+        low_deg, high_deg = rest - SWING_DEG, rest + SWING_DEG
+    assert low_deg is not None and high_deg is not None
     if physics == "truth":
         known, known_c = unit, temperature_c
     else:

@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from app.experiments.adaptation import SWING_DEG, square_wave
 from app.experiments.adaptation import adapt as adapt_online
-from app.experiments.adaptation import square_wave
 from app.experiments.battery import run_battery
 from app.experiments.calibration import calibrate, play
 from app.experiments.lockstep import Bench, StageTime
@@ -58,7 +58,7 @@ class CommissionPlan:
     measure: MeasurePlan = field(default_factory=MeasurePlan)
     adapt_s: float = 10.0
     #: the adaptation's square wave swings this far either side of limp-home [deg]
-    adapt_swing_deg: float = 3.5
+    adapt_swing_deg: float = SWING_DEG
     verify: bool = True
     current_noise_a: float = 0.01
     guard_band_deg: float = 0.0

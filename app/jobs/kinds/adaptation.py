@@ -29,7 +29,6 @@ CONTENT_ESTIMATOR = {"kalman": "observer", "rls": "rls", "lyapunov": "lyapunov"}
 #: "settled": every estimate stays this close to its final value (edges relative, position)
 SETTLE_EDGE_REL = 0.02
 SETTLE_POS_DEG = 0.1
-SWING_DEG = 3.5
 
 
 class AdaptationInputs(JobInputs):
@@ -80,6 +79,7 @@ def _settled_s(history: list[dict[str, float]]) -> float | None:
 
 def run_adaptation_job(job: JobContext, inputs: AdaptationInputs) -> JobOutcome:
     from app.experiments.adaptation import (
+        SWING_DEG,
         adapt,
         make_estimator,
         measure_resistance_ohm,

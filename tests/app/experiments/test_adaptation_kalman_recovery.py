@@ -26,6 +26,7 @@ def test_without_recovery_the_kernel_is_bit_for_bit_as_before():
         run = run_adaptation(
             unit, "kalman", POOR_START, duration_s=3.0, temperature_c=temp, history_every_s=0.01,
             physics="truth",  # the pin was taken on the unit's own models
+            low_deg=14.0, high_deg=21.0,  # and on the fixed square wave of that time
         )  # fmt: skip
         h.update(_history(run).tobytes())
     assert h.hexdigest() == PINNED_OFF

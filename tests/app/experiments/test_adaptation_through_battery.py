@@ -22,7 +22,13 @@ STEPS = select_steps(("through",))
 def runs():
     unit = nominal_unit()
     # the adaptation and both laws on the unit's own physics: the estimates alone differ
-    run = run_adaptation(unit, "kalman", duration_s=10.0, controller="tuned", physics="truth")
+    # the fixed wave these figures were measured with: the tuned law's 19.5→16 step time
+    # moves with hundredths of a degree of the position estimate, so another wave (a
+    # different noise draw) moves this one seed's result (an issue of its own)
+    run = run_adaptation(
+        unit, "kalman", duration_s=10.0, controller="tuned", physics="truth",
+        low_deg=14.0, high_deg=21.0,
+    )  # fmt: skip
     adapted = run_battery(SimulatedThrottle(unit, seed=3), run.law, steps=STEPS)
     frozen_law = make_law("tuned", unit, run.final)
     frozen = run_battery(SimulatedThrottle(unit, seed=3), frozen_law, steps=STEPS)
