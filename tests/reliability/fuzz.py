@@ -31,6 +31,7 @@ import hypothesis
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, Phase
+from hypothesis.errors import FlakyStrategyDefinition
 from schemathesis import openapi
 from schemathesis.checks import (
     content_type_conformance,
@@ -93,12 +94,15 @@ class FuzzTally:
     per_operation: dict[str, int] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
     failures: list[FuzzFailure] = field(default_factory=list)
+    #: stateful runs Hypothesis ended as inconsistent, started again (see fuzz_stateful)
+    restarts: int = 0
 
     def report(self, limit: int = 20) -> str:
         lines = [
             f"{self.requests} requests over {self.operations} operations, "
             f"{self.http_5xx} 5xx, {self.schema_violations} schema violations; "
             f"statuses {dict(sorted(self.by_status.items()))}"
+            + (f"; {self.restarts} stateful run(s) started again" if self.restarts else "")
         ]
         seen: set[tuple[str, str]] = set()
         for f in self.failures:
@@ -346,6 +350,10 @@ def _record(tally: FuzzTally, label: str, status: int, exc: BaseException, reque
         )
 
 
+#: stateful runs started again after Hypothesis found them inconsistent (see below)
+STATEFUL_RESTARTS = 3
+
+
 def fuzz_stateful(
     env: FuzzEnv, scenarios: int = 20, steps: int = 8, checks: list[Any] | None = None
 ) -> FuzzTally:
@@ -384,17 +392,28 @@ def fuzz_stateful(
                 request = requests.get(id(case), label)
                 _record(tally, label, response.status_code, exc, request)
 
-    run_state_machine_as_test(
-        Workflow,
-        settings=hypothesis.settings(
-            max_examples=scenarios,
-            stateful_step_count=steps,
-            database=None,
-            deadline=None,
-            phases=[Phase.generate],
-            suppress_health_check=list(HealthCheck),
-            print_blob=False,
-        ),
+    settings = hypothesis.settings(
+        max_examples=scenarios,
+        stateful_step_count=steps,
+        database=None,
+        deadline=None,
+        phases=[Phase.generate],
+        suppress_health_check=list(HealthCheck),
+        print_blob=False,
     )
+    # The server keeps what each scenario did (a registered unit answers the next
+    # scenario's same registration with 409, not 201), so the links a step may follow
+    # depend on the scenarios before. Hypothesis, finding that a choice it replays led
+    # elsewhere, ends the run as an inconsistent strategy; that says nothing of the
+    # server, so the run starts again (fresh choices), a bounded number of times. What
+    # the checks found is in the tally either way.
+    for attempt in range(STATEFUL_RESTARTS + 1):
+        try:
+            run_state_machine_as_test(Workflow, settings=settings)
+            break
+        except FlakyStrategyDefinition:
+            if attempt == STATEFUL_RESTARTS:
+                raise
+            tally.restarts += 1
     tally.operations = len(tally.per_operation)
     return tally
