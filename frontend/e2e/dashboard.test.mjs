@@ -192,11 +192,18 @@ test("dashboard: live loop, a job with progress, propose, review, export, roles"
     const viewer = page.frames().find((f) => f.url().startsWith(src));
     assert.ok(viewer, "the 3D view's frame");
     const frames = () => viewer.evaluate(() => window.__animationFrames);
-    const before = await frames();
-    await page.waitForTimeout(IDLE_WINDOW_MS);
-    const idleFrames = (await frames()) - before;
-    console.log(`3D view at rest: ${idleFrames} animation frames in ${IDLE_WINDOW_MS / 1000} s`);
-    assert.ok(idleFrames <= MAX_IDLE_FRAMES, `the 3D view drew ${idleFrames} frames at rest`);
+    // a host stall that latches a fault in the window turns the motor off and the plate
+    // falls to limp-home: a change the view rightly draws. Then the plate rests there
+    // and the window is measured again.
+    for (let attempt = 1; ; attempt++) {
+      const before = await frames();
+      await page.waitForTimeout(IDLE_WINDOW_MS);
+      const idleFrames = (await frames()) - before;
+      console.log(`3D view at rest: ${idleFrames} animation frames in ${IDLE_WINDOW_MS / 1000} s`);
+      if (idleFrames <= MAX_IDLE_FRAMES) break;
+      const faulted = await page.getByTestId("fault-banner").isVisible();
+      assert.ok(faulted && attempt < 3, `the 3D view drew ${idleFrames} frames at rest`);
+    }
     await page.evaluate(() => window.scrollTo(0, 0)); // the full-page shot from the top
     const p99 = await page.getByTestId("lateness-p99").textContent();
     assert.match(p99, /ms/);
