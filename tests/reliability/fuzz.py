@@ -227,15 +227,7 @@ def fuzz_app(
     """
     schema = app_schema(env)
     tally = FuzzTally()
-    settings = hypothesis.settings(
-        max_examples=examples,
-        database=None,
-        deadline=None,
-        phases=[Phase.generate],
-        suppress_health_check=list(HealthCheck),
-        derandomize=False,
-        print_blob=False,
-    )
+    settings = _settings(max_examples=examples, derandomize=False)
     for k, result in enumerate(schema.get_all_operations()):
         if not isinstance(result, Ok):
             raise AssertionError(f"the app's schema has an invalid operation: {result.err()}")
@@ -350,6 +342,19 @@ def _record(tally: FuzzTally, label: str, status: int, exc: BaseException, reque
         )
 
 
+def _settings(**run: Any) -> hypothesis.settings:
+    """Hypothesis settings of a fuzz run: generation only, no database, no deadline, no
+    health checks (the app is slow by design), plus ``run``."""
+    return hypothesis.settings(
+        database=None,
+        deadline=None,
+        phases=[Phase.generate],
+        suppress_health_check=list(HealthCheck),
+        print_blob=False,
+        **run,
+    )
+
+
 #: stateful runs started again after Hypothesis found them inconsistent (see below)
 STATEFUL_RESTARTS = 3
 
@@ -392,15 +397,7 @@ def fuzz_stateful(
                 request = requests.get(id(case), label)
                 _record(tally, label, response.status_code, exc, request)
 
-    settings = hypothesis.settings(
-        max_examples=scenarios,
-        stateful_step_count=steps,
-        database=None,
-        deadline=None,
-        phases=[Phase.generate],
-        suppress_health_check=list(HealthCheck),
-        print_blob=False,
-    )
+    settings = _settings(max_examples=scenarios, stateful_step_count=steps)
     # The server keeps what each scenario did (a registered unit answers the next
     # scenario's same registration with 409, not 201), so the links a step may follow
     # depend on the scenarios before. Hypothesis, finding that a choice it replays led
